@@ -1,0 +1,67 @@
+"""The ``teseo-bullet`` command line.
+
+Each subcommand lives in the module of the layer it belongs to and exposes two functions,
+``configure(parser)`` (add its arguments) and ``main(args) -> int``. Those modules import
+their heavy dependencies (pybullet, pandas, ray) inside ``main`` so that, for example,
+``teseo-bullet report`` never imports pybullet.
+
+User mistakes raise :class:`teseo_bullet.errors.TeseoError`; they are printed here as one
+line, with exit status 2, and no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from teseo_bullet.errors import TeseoError
+
+# name -> (module, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "run": ("teseo_bullet.experiments.cli_run", "run an experiment (paper, obstacle, goal-change) into a Parquet dataset"),
+    "validate": ("teseo_bullet.experiments.cli_validate", "check a dataset's schema, row counts, checksums and completeness"),
+    "report": ("teseo_bullet.analysis.cli", "write the paper's figures and Table 1 for a dataset"),
+    "trial": ("teseo_bullet.envs.cli", "drive one reflex-only trial in a world; print its outcome and plot it"),
+    "world": ("teseo_bullet.world_cli", "check a world file, draw its map, export it as GLB"),
+    "snapshot": ("teseo_bullet.sim.cli", "render a headless 3-D picture of the robot in a world"),
+    "bench": ("teseo_bullet.bench", "benchmarks: 'bench sim' (decision steps/s) and 'bench learner' (µs per decision)"),
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, like every other user error
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="teseo-bullet", description=__doc__.splitlines()[0])
+    from teseo_bullet import __version__
+
+    parser.add_argument("--version", action="version", version=f"teseo-bullet {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name, (module_name, help_text) in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        module.configure(p)
+        p.set_defaults(_main=module.main)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._main(args) or 0)
+    except TeseoError as exc:
+        print(f"teseo-bullet {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"teseo-bullet {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
