@@ -1,0 +1,87 @@
+"""Reinforcement z (SPEC §5) and the no-module estimate b̂ of the total future reinforcement (SPEC §7)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from teseo_bullet.errors import ConfigError
+
+WORST_REINFORCEMENT = -3.0  # paper: z ∈ [−3, 0]; −3 on collision or a too-near obstacle
+
+
+@dataclass(frozen=True)
+class ReinforcementConfig:
+    """Parameters of z and b̂.
+
+    Attributes:
+        safety_distance_m: a range reading closer than this (m, from the robot's surface)
+            after the move gives the worst z (ours: 0.15 m, the emergency routine's distance).
+        clearance_m: proximity starts growing from 0 when the smallest range falls below this
+            (ours: 0.5 m); it reaches 1 at the safety distance.
+        step_cost: b̂ charges this much per remaining step to the goal (ours: 0.15).
+        step_m: the length of one decision step (paper: 0.25 m), to count the remaining steps.
+    """
+
+    safety_distance_m: float = 0.15
+    clearance_m: float = 0.5
+    step_cost: float = 0.15
+    step_m: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("safety_distance_m", "clearance_m", "step_cost", "step_m"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"ReinforcementConfig.{name} must be a finite number >= 0, got {value!r}")
+        if self.step_m <= 0:
+            raise ConfigError(f"ReinforcementConfig.step_m must be > 0, got {self.step_m!r}")
+        if not self.clearance_m > self.safety_distance_m:
+            raise ConfigError(
+                f"ReinforcementConfig.clearance_m ({self.clearance_m}) must exceed safety_distance_m ({self.safety_distance_m})"
+            )
+
+
+def proximity(min_range_m: float, cfg: ReinforcementConfig = ReinforcementConfig()) -> float:
+    """0 at or beyond the clearance threshold, rising linearly to 1 at the safety distance."""
+    p = (cfg.clearance_m - float(min_range_m)) / (cfg.clearance_m - cfg.safety_distance_m)
+    return min(1.0, max(0.0, p))
+
+
+def reinforcement(
+    action_deg: float,
+    min_range_m: float,
+    collided: bool,
+    emergency: bool,
+    cfg: ReinforcementConfig = ReinforcementConfig(),
+) -> float:
+    """z for one decision step (SPEC §5), in [−3, 0].
+
+    ``action_deg`` is α, the direction of travel relative to the goal; ``min_range_m`` the
+    smallest range reading (IR or sonar, m from the surface) sensed after the move.
+    """
+    a = float(action_deg)
+    r = float(min_range_m)
+    if not (math.isfinite(a) and not math.isnan(r)):
+        raise ValueError(f"reinforcement needs a finite action and a range, got {action_deg!r}, {min_range_m!r}")
+    if collided or emergency or r < cfg.safety_distance_m:
+        return WORST_REINFORCEMENT
+    z = -(abs(a) / 180.0) - proximity(r, cfg)
+    return min(0.0, max(WORST_REINFORCEMENT, z))
+
+
+def b_estimate(
+    goal_distance_m: float,
+    front_sonar_reading: float,
+    cfg: ReinforcementConfig = ReinforcementConfig(),
+) -> float:
+    """b̂ = −step_cost · d_goal / step_m − (1 − r_front) (SPEC §7).
+
+    The expected total future reinforcement when no module wins: a cost per remaining step
+    plus a penalty for an obstacle seen between the robot and the goal; ``front_sonar_reading``
+    is the front sonar's component of the 40-vector, in [0, 1].
+    """
+    d = float(goal_distance_m)
+    r = float(front_sonar_reading)
+    if not (math.isfinite(d) and math.isfinite(r)):
+        raise ValueError(f"b_estimate needs finite inputs, got {goal_distance_m!r}, {front_sonar_reading!r}")
+    return -cfg.step_cost * d / cfg.step_m - (1.0 - min(1.0, max(0.0, r)))
