@@ -1,0 +1,228 @@
+"""Figures of a dataset: each function takes tables (or arrays) and returns a matplotlib Figure.
+
+Built on matplotlib's object API (``matplotlib.figure.Figure``), so nothing here touches a
+global figure manager or a display; saving is the caller's business (``fig.savefig(path)``).
+"""
+
+from __future__ import annotations
+
+import colorsys
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from teseo_bullet.analysis.transforms import CURVE_METRICS, METRIC_LABELS, PAPER_TABLE1
+
+NETWORK_COLOUR = "#1f77b4"
+REFLEX_COLOUR = "#ff7f0e"
+COLLISION_COLOUR = "#d62728"
+EMERGENCY_COLOUR = "#9467bd"
+PAPER_COLOUR = "#2ca02c"
+PANEL_SIZE = (4.6, 3.8)  # inches per map panel
+
+
+def module_colour(module: int) -> tuple[float, float, float]:
+    """A distinct, stable colour per module id (golden-ratio hue walk; grey for −1 = reflex)."""
+    if module < 0:
+        return (0.75, 0.75, 0.75)
+    hue = (module * 0.6180339887498949) % 1.0
+    value = (0.95, 0.75, 0.55)[module % 3]
+    return colorsys.hsv_to_rgb(hue, 0.85, value)
+
+
+def _map_axes(ax: Axes, world: Any | None, title: str | None = None) -> None:
+    """The top-down base map (the world's obstacles and goal) under a path or a map."""
+    if world is not None:
+        from teseo_bullet.plotting import draw_world
+
+        draw_world(ax, world)
+        xmin, ymin, xmax, ymax = world.bounds
+        ax.set_xlim(xmin, xmax)
+        ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title:
+        ax.set_title(title, fontsize=10)
+
+
+def _map_figure(n_panels: int, world: Any | None) -> tuple[Figure, list[Axes]]:
+    width, height = PANEL_SIZE
+    if world is not None:
+        xmin, ymin, xmax, ymax = world.bounds
+        aspect = (ymax - ymin) / max(xmax - xmin, 1e-9)
+        height = min(max(width * aspect + 0.8, 2.5), 8.0)
+    fig = Figure(figsize=(width * n_panels, height), layout="constrained")
+    axes = fig.subplots(1, n_panels, squeeze=False)[0]
+    return fig, list(axes)
+
+
+def draw_trajectory(ax: Axes, path: pd.DataFrame, *, legend: bool = True) -> None:
+    """Draw one path (:func:`~teseo_bullet.analysis.transforms.trajectory`) onto ``ax``.
+
+    Network and reflex steps are told apart by colour and marker; a red cross marks a step whose
+    move collided, a purple square one stopped by the emergency routine.
+    """
+    ax.plot(path["x"], path["y"], "-", color="0.35", lw=1.0, zorder=3)
+    src = path["source"].astype(str)
+    net = path[src == "network"]
+    ref = path[src == "reflex"]
+    ax.plot(net["x"], net["y"], "o", ms=3.5, color=NETWORK_COLOUR, label="network step", zorder=4)
+    ax.plot(ref["x"], ref["y"], "^", ms=4.0, color=REFLEX_COLOUR, label="reflex step", zorder=4)
+    col = path[path["collision"].astype(bool)]
+    emg = path[path["emergency"].astype(bool)]
+    ax.plot(col["x"], col["y"], "x", ms=8, mew=2, color=COLLISION_COLOUR, label="collision", zorder=5)
+    ax.plot(emg["x"], emg["y"], "s", ms=7, mfc="none", mew=1.5, color=EMERGENCY_COLOUR, label="emergency stop", zorder=5)
+    ax.plot(path["x"].iloc[:1], path["y"].iloc[:1], "o", ms=8, mfc="none", mew=2, color="k", label="start", zorder=5)
+    ax.plot(path["x"].iloc[-1:], path["y"].iloc[-1:], "*", ms=11, color="k", label="end", zorder=5)
+    if legend:
+        ax.legend(loc="best", fontsize=7, framealpha=0.8)
+
+
+def plot_trajectories(paths: Mapping[str, pd.DataFrame], world: Any | None = None, *, suptitle: str | None = None) -> Figure:
+    """Several trial paths side by side on the world map (paper figs 5, 6 and 11).
+
+    ``paths`` maps a panel title to a path table from
+    :func:`~teseo_bullet.analysis.transforms.trajectory`.
+    """
+    fig, axes = _map_figure(max(len(paths), 1), world)
+    for i, (ax, (title, path)) in enumerate(zip(axes, paths.items(), strict=False)):
+        _map_axes(ax, world, title)
+        draw_trajectory(ax, path, legend=(i == 0))
+    if suptitle:
+        fig.suptitle(suptitle)
+    return fig
+
+
+def plot_learning_curves(
+    curves: pd.DataFrame,
+    *,
+    one_run: pd.DataFrame | None = None,
+    one_run_label: str = "one run",
+    paper: Mapping[str, tuple[float, float]] = PAPER_TABLE1,
+    metrics: Sequence[str] = CURVE_METRICS,
+) -> Figure:
+    """Learning curves per trial (paper figs 7-9): mean ±1 std band over runs, one run thin.
+
+    ``curves`` is :func:`~teseo_bullet.analysis.transforms.learning_curves`; ``one_run`` the
+    ``trials`` rows of a single run. The paper's final value (Table 1, mean ±1 std) is drawn as
+    a green error bar just right of the last trial.
+    """
+    fig = Figure(figsize=(10, 7), layout="constrained")
+    axes = fig.subplots(2, 2, squeeze=False).ravel()
+    for ax, metric in zip(axes, metrics, strict=False):
+        c = curves[curves["metric"] == metric].sort_values("trial")
+        trial = c["trial"].to_numpy(np.float64)
+        mean = c["mean"].to_numpy(np.float64)
+        std = np.nan_to_num(c["std"].to_numpy(np.float64))
+        n = int(c["n_runs"].max()) if len(c) else 0
+        ax.fill_between(trial, mean - std, mean + std, color=NETWORK_COLOUR, alpha=0.25, lw=0, label="±1 std")
+        ax.plot(trial, mean, "-o", ms=3, color=NETWORK_COLOUR, lw=2, label=f"mean of {n} run(s)")
+        if one_run is not None and metric in one_run.columns and len(one_run):
+            r = one_run.sort_values("trial")
+            ax.plot(r["trial"], r[metric], "-", color="0.2", lw=0.8, label=one_run_label)
+        if metric in paper and len(trial):
+            pm, ps = paper[metric]
+            x = trial.max() + 0.4
+            ax.errorbar([x], [pm], yerr=[ps], fmt="D", ms=5, color=PAPER_COLOUR, capsize=4, label="paper, Table 1")
+            ax.axhline(pm, color=PAPER_COLOUR, lw=0.8, ls=":")
+        ax.set_xlabel("trial")
+        ax.set_ylabel(METRIC_LABELS.get(metric, metric))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes[len(metrics) :]:
+        ax.set_visible(False)
+    return fig
+
+
+def plot_situation_action_map(sa_map: pd.DataFrame, world: Any | None = None, *, title: str | None = None) -> Figure:
+    """Arrows for the greedy move at each probe location (paper fig 10); reflex locations as grey circles.
+
+    ``sa_map`` is :func:`~teseo_bullet.analysis.maps.situation_action_map`.
+    """
+    fig, (ax,) = _map_figure(1, world)
+    _map_axes(ax, world, title or "Situation-action map")
+    net = sa_map[~sa_map["reflex"].astype(bool)]
+    ref = sa_map[sa_map["reflex"].astype(bool)]
+    ax.plot(sa_map["x"], sa_map["y"], "o", ms=2.5, mfc="none", color="0.55", lw=0, zorder=3)
+    if len(net):
+        ax.quiver(
+            net["x"], net["y"], net["u"], net["v"], color=NETWORK_COLOUR, angles="xy", scale_units="xy",
+            scale=1 / 0.2, width=0.004, zorder=4, label=f"network move ({len(net)})",
+        )
+    if len(ref):
+        ax.plot(ref["x"], ref["y"], "o", ms=5, color=REFLEX_COLOUR, alpha=0.7, lw=0, zorder=4, label=f"reflexes act ({len(ref)})")
+    ax.legend(loc="best", fontsize=7, framealpha=0.8)
+    return fig
+
+
+def plot_module_territories(territories: pd.DataFrame, world: Any | None = None) -> Figure:
+    """Which module wins where, one panel per snapshot, one colour per module (grey: reflexes).
+
+    ``territories`` is :func:`~teseo_bullet.analysis.maps.module_territories`.
+    """
+    labels = list(dict.fromkeys(territories["trial"].tolist()))
+    fig, axes = _map_figure(max(len(labels), 1), world)
+    for ax, label in zip(axes, labels, strict=False):
+        t = territories[territories["trial"] == label]
+        modules = t["module"].to_numpy(np.int64)
+        n_mod = len(np.unique(modules[modules >= 0]))
+        _map_axes(ax, world, f"after trial {label}: {n_mod} module(s) win somewhere")
+        colours = [module_colour(int(m)) for m in modules]
+        ax.scatter(t["x"], t["y"], c=colours, s=28, marker="s", linewidths=0, zorder=3)
+    return fig
+
+
+def plot_per_trial(summary: pd.DataFrame, *, ylabel: str, title: str | None = None, ylim: tuple[float, float] | None = None) -> Figure:
+    """Mean ±1 std over runs of one per-trial quantity (e.g. the reflex share).
+
+    ``summary`` has ``trial``, ``mean``, ``std`` (see
+    :func:`~teseo_bullet.analysis.transforms.per_trial_summary`).
+    """
+    fig = Figure(figsize=(6, 3.6), layout="constrained")
+    ax = fig.subplots()
+    s = summary.sort_values("trial")
+    trial = s["trial"].to_numpy(np.float64)
+    mean = s["mean"].to_numpy(np.float64)
+    std = np.nan_to_num(s["std"].to_numpy(np.float64))
+    ax.fill_between(trial, mean - std, mean + std, color=REFLEX_COLOUR, alpha=0.25, lw=0, label="±1 std")
+    ax.plot(trial, mean, "-o", ms=3, color=REFLEX_COLOUR, lw=2, label="mean over runs")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(ylabel)
+    if ylim:
+        ax.set_ylim(*ylim)
+    if title:
+        ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def plot_phase_curves(summary: pd.DataFrame, metrics: Sequence[str] = ("total_reinforcement", "steps")) -> Figure:
+    """Per-trial curves coloured by phase, e.g. learn → goal2 → goal1 (goal change) or
+    learn → obstacle → after (unexpected obstacle).
+
+    ``summary`` is :func:`~teseo_bullet.analysis.transforms.phase_summary`.
+    """
+    fig = Figure(figsize=(5 * len(metrics), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(metrics), squeeze=False)[0]
+    phases = list(dict.fromkeys(summary["phase"].tolist()))
+    palette = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b"]
+    for ax, metric in zip(axes, metrics, strict=True):
+        for k, phase in enumerate(phases):
+            c = summary[(summary["phase"] == phase) & (summary["metric"] == metric)].sort_values("trial")
+            trial = c["trial"].to_numpy(np.float64)
+            mean = c["mean"].to_numpy(np.float64)
+            std = np.nan_to_num(c["std"].to_numpy(np.float64))
+            colour = palette[k % len(palette)]
+            ax.fill_between(trial, mean - std, mean + std, color=colour, alpha=0.2, lw=0)
+            ax.plot(trial, mean, "-o", ms=3, color=colour, label=phase)
+        ax.set_xlabel("trial (in the run)")
+        ax.set_ylabel(METRIC_LABELS.get(metric, metric))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return fig

@@ -1,0 +1,278 @@
+"""Pure transforms of a dataset's tables: DataFrame in, DataFrame out.
+
+Nothing here reads a file or draws: the loaders (:mod:`teseo_bullet.analysis.load`) give the
+tables, these functions reduce them, and :mod:`teseo_bullet.analysis.plots` draws the result.
+Column names are those of the dataset layout (``datasets/README.md``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+# The chapter's Table 1, "final performances", mean and standard deviation. Its standard
+# deviations are population ones (ddof=0): for the integer columns (steps, modules) only
+# sum-of-squares/n reproduces the printed decimals over ten runs, hence DEFAULT_DDOF = 0.
+PAPER_TABLE1: dict[str, tuple[float, float]] = {
+    "total_reinforcement": (-6.52, 0.2108),
+    "steps": (42.8, 0.8718),
+    "n_exemplars": (88.6, 2.0010),
+    "n_modules": (47.6, 1.9596),
+}
+DEFAULT_DDOF = 0
+
+#: The per-trial quantities of the learning curves (paper figs 7-9), in the order drawn.
+CURVE_METRICS: tuple[str, ...] = ("total_reinforcement", "steps", "n_exemplars", "n_modules")
+
+#: Human labels for the metrics, shared by the tables and the plots.
+METRIC_LABELS: dict[str, str] = {
+    "total_reinforcement": "Total reinforcement",
+    "steps": "Steps",
+    "n_exemplars": "Exemplars",
+    "n_modules": "Modules",
+    "reflex_share": "Reflex share",
+    "path_length": "Path length (m)",
+    "path_efficiency": "Path efficiency (path / shortest)",
+    "mean_clearance": "Mean clearance (m)",
+    "min_clearance": "Minimum clearance (m)",
+}
+
+
+def _require(df: pd.DataFrame, columns: Sequence[str], what: str) -> None:
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise KeyError(f"{what} needs column(s) {missing}; it has {list(df.columns)}")
+
+
+def select_phase(df: pd.DataFrame, phase: str | Sequence[str] | None) -> pd.DataFrame:
+    """Rows of ``df`` whose ``phase`` is ``phase`` (or one of them); all rows for ``None``."""
+    if phase is None or "phase" not in df.columns:
+        return df
+    phases = [phase] if isinstance(phase, str) else list(phase)
+    return df[df["phase"].astype(str).isin(phases)]
+
+
+def learning_curves(
+    trials: pd.DataFrame,
+    metrics: Sequence[str] = CURVE_METRICS,
+    *,
+    phase: str | Sequence[str] | None = "learn",
+    ddof: int = DEFAULT_DDOF,
+) -> pd.DataFrame:
+    """Mean and standard deviation over runs of each metric, per trial (figs 7-9).
+
+    Returns one row per (trial, metric) with columns ``trial``, ``metric``, ``mean``, ``std``
+    and ``n_runs``, sorted by metric (in the order given) then trial.
+    """
+    _require(trials, ["run", "trial", *metrics], "learning_curves")
+    t = select_phase(trials, phase)
+    grouped = t.groupby("trial", sort=True)
+    parts = []
+    for metric in metrics:
+        values = grouped[metric]
+        part = pd.DataFrame(
+            {
+                "trial": np.asarray(values.mean().index, dtype=np.int64),
+                "metric": metric,
+                "mean": values.mean().to_numpy(dtype=np.float64),
+                "std": values.std(ddof=ddof).to_numpy(dtype=np.float64),
+                "n_runs": values.count().to_numpy(dtype=np.int64),
+            }
+        )
+        parts.append(part)
+    if not parts:
+        return pd.DataFrame(columns=["trial", "metric", "mean", "std", "n_runs"])
+    return pd.concat(parts, ignore_index=True)
+
+
+def final_trials(trials: pd.DataFrame, *, phase: str | Sequence[str] | None = "learn") -> pd.DataFrame:
+    """The last trial of each run (within ``phase``): the paper's "final performance"."""
+    _require(trials, ["run", "trial"], "final_trials")
+    t = select_phase(trials, phase)
+    last = t.groupby("run")["trial"].transform("max")
+    return t[t["trial"] == last].sort_values("run").reset_index(drop=True)
+
+
+def clearance(steps: pd.DataFrame) -> pd.DataFrame:
+    """Mean and minimum clearance (``min_range``, m from the robot's surface) per trial.
+
+    Returns one row per (run, trial) with ``mean_clearance`` and ``min_clearance``.
+    """
+    _require(steps, ["run", "trial", "min_range"], "clearance")
+    g = steps.groupby(["run", "trial"], sort=True)["min_range"]
+    out = pd.DataFrame({"mean_clearance": g.mean().astype(np.float64), "min_clearance": g.min().astype(np.float64)})
+    return out.reset_index()
+
+
+def reflex_share(steps: pd.DataFrame) -> pd.DataFrame:
+    """Share of the steps of each trial where a reflex acted (``source == "reflex"``).
+
+    Returns one row per (run, trial) with ``steps``, ``reflex_steps`` and ``reflex_share``.
+    (``trials.parquet`` also carries ``reflex_share``; this recomputes it from the steps.)
+    """
+    _require(steps, ["run", "trial", "source"], "reflex_share")
+    is_reflex = steps["source"].astype(str).eq("reflex")
+    g = is_reflex.groupby([steps["run"], steps["trial"]], sort=True)
+    out = pd.DataFrame({"steps": g.size(), "reflex_steps": g.sum().astype(np.int64)})
+    out["reflex_share"] = out["reflex_steps"] / out["steps"]
+    return out.reset_index()
+
+
+def trajectory(steps: pd.DataFrame, trials: pd.DataFrame, run: int, trial: int) -> pd.DataFrame:
+    """The path of one trial: the sensed poses of its steps then the final pose.
+
+    Each step row is the pose *before* its move, so the path is the steps' ``x``, ``y`` followed
+    by the trial's ``final_x``, ``final_y``. Columns: ``x``, ``y``, ``source`` ("network",
+    "reflex", or "end" for the final point), ``collision``, ``emergency`` — the last two tell
+    whether the move that *leaves* that point collided or triggered the emergency stop.
+    """
+    _require(steps, ["run", "trial", "step", "x", "y", "source", "collision", "emergency"], "trajectory")
+    _require(trials, ["run", "trial", "final_x", "final_y"], "trajectory")
+    s = steps[(steps["run"] == run) & (steps["trial"] == trial)].sort_values("step")
+    end = trials[(trials["run"] == run) & (trials["trial"] == trial)]
+    if s.empty or end.empty:
+        raise KeyError(f"no trial {trial} of run {run} in the dataset")
+    path = pd.DataFrame(
+        {
+            "x": s["x"].to_numpy(np.float64),
+            "y": s["y"].to_numpy(np.float64),
+            "source": s["source"].astype(str).to_numpy(),
+            "collision": s["collision"].to_numpy(bool),
+            "emergency": s["emergency"].to_numpy(bool),
+        }
+    )
+    last = pd.DataFrame(
+        {
+            "x": [float(end["final_x"].iloc[0])],
+            "y": [float(end["final_y"].iloc[0])],
+            "source": ["end"],
+            "collision": [False],
+            "emergency": [False],
+        }
+    )
+    return pd.concat([path, last], ignore_index=True)
+
+
+def phase_summary(
+    trials: pd.DataFrame,
+    metrics: Sequence[str] = ("total_reinforcement", "steps"),
+    *,
+    ddof: int = DEFAULT_DDOF,
+) -> pd.DataFrame:
+    """Per phase and trial: mean and std over runs of each metric, in the dataset's trial order.
+
+    For the goal-change and obstacle experiments, whose phases ("learn", "goal2", "goal1",
+    "obstacle", "after") follow each other in one run. Columns: ``phase``, ``trial``,
+    ``phase_trial`` (1-based within the phase), ``metric``, ``mean``, ``std``, ``n_runs``.
+    """
+    _require(trials, ["run", "trial", "phase", *metrics], "phase_summary")
+    order = trials.groupby(trials["phase"].astype(str))["trial"].min().sort_values()
+    parts = []
+    for phase in order.index:
+        t = trials[trials["phase"].astype(str) == phase]
+        curves = learning_curves(t, metrics, phase=None, ddof=ddof)
+        curves.insert(0, "phase", phase)
+        first = int(t["trial"].min())
+        curves.insert(2, "phase_trial", curves["trial"] - first + 1)
+        parts.append(curves)
+    if not parts:
+        return pd.DataFrame(columns=["phase", "trial", "phase_trial", "metric", "mean", "std", "n_runs"])
+    return pd.concat(parts, ignore_index=True)
+
+
+def shortest_path_length(world: Any, start_xy: tuple[float, float], goal_xy: tuple[float, float], *, robot_radius: float = 0.23) -> float:
+    """Length (m) of the shortest collision-free path for a disc of ``robot_radius`` (grid planner).
+
+    ``world`` is a :class:`teseo_bullet.world.World`; the planner is
+    :func:`teseo_bullet.planning.shortest_path`. Returns ``nan`` when no path exists.
+    """
+    from teseo_bullet.planning import shortest_path
+
+    result = shortest_path(world, (float(start_xy[0]), float(start_xy[1])), (float(goal_xy[0]), float(goal_xy[1])), robot_radius=robot_radius)
+    length = getattr(result, "length", None)
+    return float("nan") if length is None else float(length)
+
+
+def path_efficiency(
+    trials: pd.DataFrame,
+    worlds: Any,
+    *,
+    robot_radius: float = 0.23,
+    planner: Callable[..., float] | None = None,
+) -> pd.DataFrame:
+    """Add ``shortest_path`` (m) and ``path_efficiency`` = ``path_length / shortest_path`` per trial.
+
+    ``worlds`` is either one World (used for every trial) or a mapping from the trials' ``world``
+    name to a World (a name with no entry gives ``nan``). The shortest path runs from the trial's
+    start to its goal, for a disc of ``robot_radius``; it is computed once per distinct
+    (world, start, goal). The ratio is ≥ 1 for a detour, and may dip just below 1 because a trial
+    ends as soon as the robot is within the goal radius. ``planner`` replaces
+    :func:`shortest_path_length` (same signature), e.g. to test without the grid planner.
+    """
+    _require(trials, ["start_x", "start_y", "goal_x", "goal_y", "path_length"], "path_efficiency")
+    plan = planner or shortest_path_length
+    out = trials.copy()
+    names = out["world"].astype(str) if "world" in out.columns else pd.Series([""] * len(out), index=out.index)
+    cache: dict[tuple[str, float, float, float, float], float] = {}
+    lengths = np.empty(len(out), dtype=np.float64)
+    for i, (name, sx, sy, gx, gy) in enumerate(
+        zip(names, out["start_x"], out["start_y"], out["goal_x"], out["goal_y"], strict=True)
+    ):
+        key = (name, float(sx), float(sy), float(gx), float(gy))
+        if key not in cache:
+            world = worlds.get(name) if isinstance(worlds, Mapping) else worlds
+            cache[key] = float("nan") if world is None else plan(world, (key[1], key[2]), (key[3], key[4]), robot_radius=robot_radius)
+        lengths[i] = cache[key]
+    out["shortest_path"] = lengths
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out["path_efficiency"] = out["path_length"].to_numpy(np.float64) / lengths
+    return out
+
+
+def table1(
+    trials: pd.DataFrame,
+    steps: pd.DataFrame | None = None,
+    *,
+    phase: str | Sequence[str] | None = "learn",
+    ddof: int = DEFAULT_DDOF,
+) -> pd.DataFrame:
+    """Table 1: the final performance (last trial of each run), ours beside the paper's.
+
+    One row per quantity (``metric``) with ``mean``, ``std``, ``n_runs``, ``paper_mean`` and
+    ``paper_std`` (``nan`` where the paper gives none). Rows beyond the paper are added when the
+    data has them: ``path_efficiency`` (if ``trials`` went through :func:`path_efficiency`),
+    ``path_length``, ``reflex_share``, ``mean_clearance`` (needs ``steps``) and ``min_clearance``.
+    """
+    final = final_trials(trials, phase=phase)
+    if steps is not None and len(final):
+        clear = clearance(steps).drop(columns=["min_clearance"])
+        final = final.merge(clear, on=["run", "trial"], how="left")
+    rows = []
+    extra = ("path_efficiency", "path_length", "reflex_share", "mean_clearance", "min_clearance")
+    for metric in (*CURVE_METRICS, *extra):
+        if metric not in final.columns:
+            continue
+        values = final[metric].astype(np.float64)
+        paper_mean, paper_std = PAPER_TABLE1.get(metric, (float("nan"), float("nan")))
+        rows.append(
+            {
+                "metric": metric,
+                "label": METRIC_LABELS.get(metric, metric),
+                "mean": float(values.mean()) if values.count() else float("nan"),
+                "std": float(values.std(ddof=ddof)) if values.count() > ddof else float("nan"),
+                "n_runs": int(values.count()),
+                "paper_mean": paper_mean,
+                "paper_std": paper_std,
+            }
+        )
+    return pd.DataFrame(rows, columns=["metric", "label", "mean", "std", "n_runs", "paper_mean", "paper_std"])
+
+
+def per_trial_summary(
+    trials: pd.DataFrame, metric: str, *, phase: str | Sequence[str] | None = "learn", ddof: int = DEFAULT_DDOF
+) -> pd.DataFrame:
+    """Mean and std over runs of one metric per trial: :func:`learning_curves` for one metric."""
+    return learning_curves(trials, (metric,), phase=phase, ddof=ddof).drop(columns=["metric"])
