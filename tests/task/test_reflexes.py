@@ -1,0 +1,160 @@
+"""The subsumption reflexes (SPEC §6) on hand-built 40-vectors."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from teseo_bullet.task.reflexes import (
+    AVOID_COLLISION,
+    DIRECTIONS_DEG,
+    LEFT,
+    MOVE_TO_GOAL,
+    RIGHT,
+    TRACK_BOUNDARY,
+    BoundaryMemory,
+    ReflexConfig,
+    Reflexes,
+    closest_free,
+    free_directions,
+    obstacle_points,
+)
+from teseo_bullet.task.situation import SituationConfig, situation
+
+SIT = SituationConfig()
+
+
+def vector(ir=None, sonar=None, d=5.0):
+    """A 40-vector from {sensor index: range m}; unspecified sensors see nothing."""
+    ir_m, sonar_m = np.full(16, 0.6), np.full(16, 6.5)
+    for k, r in (ir or {}).items():
+        ir_m[k] = r
+    for k, r in (sonar or {}).items():
+        sonar_m[k] = r
+    return situation(ir_m, sonar_m, d)
+
+
+def test_directions_are_the_sixteen_sensor_directions():
+    np.testing.assert_array_equal(DIRECTIONS_DEG[:9], [0, 22.5, 45, 67.5, 90, 112.5, 135, 157.5, -180])
+    np.testing.assert_array_equal(DIRECTIONS_DEG[9:], [-157.5, -135, -112.5, -90, -67.5, -45, -22.5])
+
+
+def test_free_space_moves_to_goal():
+    p = Reflexes().propose(vector(), 5.0)
+    assert (p.action_deg, p.behaviour) == (0.0, MOVE_TO_GOAL)
+
+
+def test_swept_lane_geometry():
+    # One IR hit at 0.3 m straight ahead: the point is 0.53 m from the centre on the axis.
+    # Along 22.5°: 0.53 cos 22.5° = 0.490 < 0.23 + 0.25 + 0.2 and across 0.53 sin 22.5° = 0.203
+    # < 0.23 + 0.04, so blocked; along 45°: across 0.375 > 0.27, free.
+    cfg = ReflexConfig()
+    pts = obstacle_points(np.r_[0.3, np.full(15, 0.6)], np.full(16, 6.5), SIT, cfg.robot_radius_m)
+    np.testing.assert_allclose(pts, [[0.53, 0.0]])
+    free, room = free_directions(pts, cfg)
+    assert list(np.flatnonzero(~free)) == [0, 1, 15]
+    assert room[0] == pytest.approx(0.53) and room[1] == pytest.approx(0.53 * math.cos(math.radians(22.5)))
+    assert math.isinf(room[4])
+    # The same hit at 0.5 m (0.73 m from the centre) is beyond the step's reach along 0°
+    # (0.68 m) and out of the 22.5° lane (across 0.279 m > 0.27 m): every direction is free.
+    pts = obstacle_points(np.r_[0.5, np.full(15, 0.6)], np.full(16, 6.5), SIT, cfg.robot_radius_m)
+    assert free_directions(pts, cfg)[0].all()
+
+
+def test_sonar_alone_blocks_too():
+    p = Reflexes().propose(vector(sonar={0: 0.3}), 5.0)
+    assert p.behaviour == TRACK_BOUNDARY and p.action_deg != 0.0
+
+
+def test_blocked_goal_starts_tracking_on_the_side_nearer_the_goal():
+    # Obstacle ahead and ahead-left (sensors 0 and 1 at 0.3 m): -45° is the nearest free
+    # direction (+45° is blocked by sensor 1's point), so the robot goes round by the right and
+    # keeps the obstacle on its LEFT. The tangent to the nearest point (sensor 0, at 0°) with the
+    # obstacle on the left is 0° - 90° = -90°, at the standoff distance so no correction.
+    r = Reflexes()
+    p = r.propose(vector(ir={0: 0.3, 1: 0.3}), 5.0)
+    assert r.memory.tracking and r.memory.side == LEFT and r.memory.start_distance_m == 5.0
+    assert (p.action_deg, p.behaviour) == (-90.0, TRACK_BOUNDARY)
+
+
+def test_mirror_image_goes_round_by_the_left():
+    r = Reflexes()
+    p = r.propose(vector(ir={0: 0.3, 15: 0.3}), 5.0)
+    assert r.memory.side == RIGHT
+    assert (p.action_deg, p.behaviour) == (90.0, TRACK_BOUNDARY)
+
+
+def test_standoff_correction_turns_towards_a_far_boundary():
+    # Tracking with the boundary on the right, its nearest point abeam (-90°) at 0.5 m: the
+    # tangent is 0°, and the 0.2 m standoff error turns the full 45° towards it: -45°.
+    r = Reflexes()
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=4.0)
+    # The goal direction is free but the robot is farther than at the hit point: keep tracking.
+    p = r.propose(vector(sonar={12: 0.5}), 5.0)
+    assert (p.action_deg, p.behaviour) == (-45.0, TRACK_BOUNDARY)
+
+
+def test_avoid_collision_takes_the_free_direction_closest_to_the_wanted_one():
+    # Tracking with the boundary on the right (side wall at -90° at the standoff distance), a wall
+    # ahead at 0.35 m: tracking wants 0°, which is blocked (and so are ±22.5°). ±45° are both
+    # free and equally near; the tie goes away from the boundary: +45°.
+    r = Reflexes()
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=4.0)
+    p = r.propose(vector(ir={0: 0.35, 12: 0.3}), 5.0)
+    assert (p.action_deg, p.behaviour) == (45.0, AVOID_COLLISION)
+
+
+def test_leave_rule_needs_free_goal_and_progress():
+    r = Reflexes()
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=5.0)
+    x = vector(ir={12: 0.3})  # boundary abeam on the right, goal direction free
+    p = r.propose(x, 4.98)  # not closer than the hit point by the 0.05 m margin: keep tracking
+    assert r.memory.tracking and p.behaviour == TRACK_BOUNDARY
+    p = r.propose(x, 4.9)
+    assert not r.memory.tracking and (p.action_deg, p.behaviour) == (0.0, MOVE_TO_GOAL)
+
+
+def test_heading_estimate_follows_the_goal_bearing():
+    # After 90° at 1 m from the goal, the goal bearing turned by atan2(-0.25, 1) = -14.036°.
+    r = Reflexes()
+    r.propose(vector(), 1.0)
+    r.note_action(90.0)
+    assert r.heading_deg(1.0307764) == pytest.approx(90.0 + 14.036243, abs=1e-6)
+
+
+def test_boxed_in_takes_the_direction_with_most_room():
+    # Everything at 0.1 m but sensors 4-8 at 0.2 m. No lane is clear; along 135° the nearest
+    # point in the lane is sensor 4's or 8's: 0.43 cos 45° = 0.304 m, the most room (along
+    # 112.5° it is sensor 3's, 0.33 cos 45° = 0.233 m).
+    ir = {k: (0.2 if 4 <= k <= 8 else 0.1) for k in range(16)}
+    p = Reflexes().propose(vector(ir=ir), 5.0)
+    assert (p.action_deg, p.behaviour) == (135.0, AVOID_COLLISION)
+
+
+def test_closest_free_tie_break():
+    free = np.zeros(16, dtype=bool)
+    free[[2, 14]] = True
+    room = np.zeros(16)
+    assert closest_free(free, room, 0, +1) == 2
+    assert closest_free(free, room, 0, -1) == 14
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    ir=st.lists(st.floats(0.0, 0.7), min_size=16, max_size=16),
+    sonar=st.lists(st.floats(0.0, 7.0), min_size=16, max_size=16),
+    d=st.floats(0.0, 20.0),
+)
+def test_every_proposal_is_a_sensor_direction_and_free_when_one_is(ir, sonar, d):
+    r = Reflexes()
+    x = situation(np.array(ir), np.array(sonar), d)
+    for _ in range(3):
+        p = r.propose(x, d)
+        assert p.action_deg in DIRECTIONS_DEG
+        assert -180.0 <= p.action_deg < 180.0
+        ir_m, sonar_m = x[:16] * 0.6, x[16:32] * 6.5
+        free, _ = free_directions(obstacle_points(ir_m, sonar_m, SIT, 0.23), ReflexConfig())
+        k = int(np.flatnonzero(DIRECTIONS_DEG == p.action_deg)[0])
+        assert free[k] or not free.any()
