@@ -1,1 +1,13 @@
-"""learner layer."""
+"""The learner: Millán & Torras's modular, growing actor-critic (SPEC §7), in pure numpy.
+
+Imports neither pybullet nor gymnasium, so snapshots load and maps are drawn without the
+simulator.
+"""
+
+from __future__ import annotations
+
+from teseo_bullet.learner.config import LearnerConfig
+from teseo_bullet.learner.controller import Controller, wrap_deg
+from teseo_bullet.learner.records import Decision, Greedy, Learning
+
+__all__ = ["Controller", "Decision", "Greedy", "Learning", "LearnerConfig", "wrap_deg"]

@@ -1,0 +1,139 @@
+"""Configuration of the modular growing actor-critic (SPEC §7).
+
+Every constant of the chapter is a field whose default is the paper's value; every choice
+the chapter leaves open is a field marked *(ours)*. ``docs/learner.md`` explains each.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from teseo_bullet.errors import ConfigError
+
+ACTIVATIONS = ("linear", "quadratic")
+OVERLAP_TESTS = ("spheres", "centre")
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Parameters of the controller; validated on construction (raises ``ConfigError``)."""
+
+    # --- the chapter's constants (paper) ---------------------------------------------------
+    n_inputs: int = 40
+    """Length of the situation vector x ∈ [0, 1]^n (paper: 16 IR + 16 sonar + 8 goal units)."""
+    n_directions: int = 16
+    """Number of prototypical actions, evenly spaced on the circle (paper: the 16 sensor directions)."""
+    k_d: float = 0.4
+    """Initial receptive-field width d of a new module (paper, §5.2)."""
+    d_step: float = 0.1
+    """Change of d_j on reward (+) and on penalty / rather badly (−) (paper, §6.2, §6.3)."""
+    d_floor_fraction: float = 0.5
+    """d_j is only decreased while d_j > d_floor_fraction · k_d (paper: k_d / 2)."""
+    eta: float = 0.1
+    """Exemplar tuning rate η of eq. 6.6 (paper)."""
+    beta_reward: float = 0.75
+    """Critic rate β of eq. 6.5 when δ ≥ 0 (paper)."""
+    beta_penalty: float = 0.075
+    """Critic rate β of eq. 6.5 when δ < 0 (paper)."""
+    alpha_reward: float = 0.2
+    """Actor rate of eq. 6.7 on reward, δ > 0 (paper)."""
+    alpha_penalty: float = 0.02
+    """Actor rate of eq. 6.7 on penalty, δ ≤ 0 (paper)."""
+    k_exp: int = 3
+    """When c_j is divisible by k_exp, pa is the best-b activated module's prototype (paper, §4.2)."""
+    s_max_deg: float = 45.0
+    """Bound of the exploration s of eq. 6.3, degrees (paper)."""
+
+    # --- choices the chapter leaves open (ours) ---------------------------------------------
+    k_z: float = -0.5
+    """Negative constant separating 'within expectations' (δ ≥ k_z) from 'rather badly' (ours)."""
+    sigma_per_c_deg: float = 7.5
+    """σ = sigma_per_c_deg · c_j, degrees (ours: the chapter says only 'proportional to c_j').
+    σ = 0 (c_j = 0) means no exploration: l = μ, s = clip(μ), and the eligibility is 0."""
+    activation: str = "linear"
+    """Exemplar activation shape (ours): 'linear' a = max(0, 1 − r/d); 'quadratic' a = max(0, 1 − (r/d)²)."""
+    growth_overlap: str = "spheres"
+    """Overlap test of growth (ours): 'spheres' — ‖x − v‖ < k_d + d_j (the new sphere meets an
+    exemplar sphere of the module); 'centre' — ‖x − v‖ < d_j (x lies inside an exemplar's field)."""
+    unassigned_radius: float | None = None
+    """Receptive-field width of an exemplar that belongs to no module (§6.3) (ours; None = k_d)."""
+    d_max: float = math.inf
+    """Upper bound on d_j when it grows on reward (ours; the paper sets none, so default ∞)."""
+    angle_unit_deg: float = 22.5
+    """Unit (degrees) in which eqs. 6.7–6.8 measure l, μ and σ (ours). The chapter gives no unit;
+    in degrees the actor would move μ by ~0.03° per reward, so we use one prototype spacing."""
+
+    def __post_init__(self) -> None:
+        def positive(name: str) -> None:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"learner config: {name} must be a positive finite number, got {value!r}")
+
+        def rate(name: str) -> None:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0 <= value <= 1):
+                raise ConfigError(f"learner config: {name} must be in [0, 1], got {value!r}")
+
+        for name in ("n_inputs", "n_directions", "k_exp"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"learner config: {name} must be a positive integer, got {value!r}")
+        for name in ("k_d", "d_step", "s_max_deg", "angle_unit_deg"):
+            positive(name)
+        for name in ("eta", "beta_reward", "beta_penalty", "alpha_reward", "alpha_penalty"):
+            rate(name)
+        if not (isinstance(self.d_floor_fraction, (int, float)) and 0 < self.d_floor_fraction <= 1):
+            raise ConfigError(f"learner config: d_floor_fraction must be in (0, 1], got {self.d_floor_fraction!r}")
+        if not (isinstance(self.k_z, (int, float)) and math.isfinite(self.k_z) and self.k_z < 0):
+            raise ConfigError(f"learner config: k_z must be a negative constant, got {self.k_z!r}")
+        if not (isinstance(self.sigma_per_c_deg, (int, float)) and math.isfinite(self.sigma_per_c_deg)
+                and self.sigma_per_c_deg >= 0):
+            raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
+        if self.activation not in ACTIVATIONS:
+            raise ConfigError(f"learner config: activation must be one of {ACTIVATIONS}, got {self.activation!r}")
+        if self.growth_overlap not in OVERLAP_TESTS:
+            raise ConfigError(
+                f"learner config: growth_overlap must be one of {OVERLAP_TESTS}, got {self.growth_overlap!r}")
+        if self.unassigned_radius is not None:
+            positive("unassigned_radius")
+        if not (isinstance(self.d_max, (int, float)) and self.d_max >= self.k_d):
+            raise ConfigError(f"learner config: d_max must be ≥ k_d = {self.k_d}, got {self.d_max!r}")
+
+    @property
+    def d_floor(self) -> float:
+        """The width below which d_j is never decreased (paper: k_d / 2)."""
+        return self.d_floor_fraction * self.k_d
+
+    @property
+    def u_radius(self) -> float:
+        """Width of an unassigned exemplar's receptive field."""
+        return self.k_d if self.unassigned_radius is None else float(self.unassigned_radius)
+
+    @property
+    def direction_step_deg(self) -> float:
+        """Spacing of the prototypical actions, degrees (22.5 for 16 directions)."""
+        return 360.0 / self.n_directions
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict (infinities as the string 'inf')."""
+        out = dataclasses.asdict(self)
+        for key, value in out.items():
+            if isinstance(value, float) and math.isinf(value):
+                out[key] = "inf"
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], *, where: str = "learner config") -> LearnerConfig:
+        """Inverse of :meth:`to_dict`; an unknown key raises ``ConfigError`` naming it."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
+        values = dict(data)
+        for key, value in values.items():
+            if value == "inf":
+                values[key] = math.inf
+        return cls(**values)

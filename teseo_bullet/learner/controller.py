@@ -1,0 +1,736 @@
+"""Teseo's controller: a modular, growing actor-critic (Millán & Torras, §§4–6; SPEC §7).
+
+State lives in contiguous numpy arrays grown by doubling:
+
+* exemplars — centres ``(capacity, n_inputs)`` float64, the module each belongs to (−1 for
+  an exemplar of §6.3 that belongs to no module), the weight of its link to the output unit
+  (degrees) and its receptive-field width (the module's d_j, or ``config.u_radius``);
+* modules — b_j, d_j, c_j and the prototypical action pa_j (stored as a direction index).
+
+Per-step work is a few numpy expressions over those arrays; there is no Python loop over
+exemplars or modules on the decide/learn path. Distances are screened with one
+matrix-vector product (‖v‖² − 2v·x + ‖x‖²) and then recomputed exactly, as ‖x − v‖, for the
+few exemplars that can be active, so results do not depend on the screening's rounding.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from teseo_bullet.errors import ConfigError, DatasetError
+from teseo_bullet.learner.config import LearnerConfig
+from teseo_bullet.learner.records import Decision, Greedy, Learning
+
+SNAPSHOT_FORMAT = "teseo_bullet.learner.Controller"
+SNAPSHOT_VERSION = 1
+_SCREEN_SLACK = 1e-9  # absolute slack on squared distances: far above the screening's rounding
+_GREEDY_CHUNK = 1 << 21  # situations × exemplars per block in greedy()
+
+
+def wrap_deg(angle: float) -> float:
+    """Wrap an angle in degrees to [−180, 180)."""
+    return float((angle + 180.0) % 360.0 - 180.0)
+
+
+def _wrap_deg_array(angle: np.ndarray) -> np.ndarray:
+    return np.mod(angle + 180.0, 360.0) - 180.0
+
+
+@dataclass
+class _Pending:
+    """The decision awaiting its learning step."""
+
+    kind: str            # "reflex" | "network"
+    module: int          # j(t)
+    action_deg: float    # α(t)
+    x: np.ndarray        # the situation of the decision
+    members: np.ndarray  # active exemplars of j (network steps)
+    act: np.ndarray      # their activations
+    l: float
+    mu: float
+    sigma: float
+
+
+class Controller:
+    """The modular growing actor-critic.
+
+    Call order per trial: ``decide`` → ``learn`` for every step, then ``end_trial``.
+    """
+
+    def __init__(self, config: LearnerConfig | None = None, rng: np.random.Generator | None = None) -> None:
+        self._config = LearnerConfig() if config is None else config
+        if not isinstance(self._config, LearnerConfig):
+            raise ConfigError(f"Controller: config must be a LearnerConfig, got {type(config).__name__}")
+        # None means a fixed seed, never OS entropy: the learner is reproducible by default.
+        self._rng = np.random.default_rng(0) if rng is None else rng
+        n_in = self._config.n_inputs
+        self._centres = np.zeros((8, n_in))
+        self._sqnorm = np.zeros(8)
+        self._ex_module = np.full(8, -1, dtype=np.int64)
+        self._weights = np.zeros(8)
+        self._radius = np.zeros(8)
+        self._n_e = 0
+        self._b = np.zeros(8)
+        self._d = np.zeros(8)
+        self._c = np.zeros(8, dtype=np.int64)
+        self._pa = np.zeros(8, dtype=np.int64)  # direction index 0..n_directions-1
+        self._n_m = 0
+        self._path_module: list[int] = []
+        self._path_action: list[float] = []
+        self._path_z: list[float] = []
+        self._pending: _Pending | None = None
+
+    # ------------------------------------------------------------------ read-only state
+    @property
+    def config(self) -> LearnerConfig:
+        return self._config
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The exploration generator (eq. 6.2)."""
+        return self._rng
+
+    @property
+    def n_exemplars(self) -> int:
+        """Number of exemplars, including those that belong to no module."""
+        return self._n_e
+
+    @property
+    def n_modules(self) -> int:
+        return self._n_m
+
+    @staticmethod
+    def _ro(a: np.ndarray) -> np.ndarray:
+        view = a.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def centres(self) -> np.ndarray:
+        """(n_exemplars, n_inputs) exemplar centres v_jk (read-only view)."""
+        return self._ro(self._centres[: self._n_e])
+
+    @property
+    def exemplar_module(self) -> np.ndarray:
+        """(n_exemplars,) module of each exemplar, −1 for none (read-only view)."""
+        return self._ro(self._ex_module[: self._n_e])
+
+    @property
+    def weights(self) -> np.ndarray:
+        """(n_exemplars,) weights w_jk, degrees (read-only view)."""
+        return self._ro(self._weights[: self._n_e])
+
+    @property
+    def radius(self) -> np.ndarray:
+        """(n_exemplars,) receptive-field width of each exemplar (read-only view)."""
+        return self._ro(self._radius[: self._n_e])
+
+    @property
+    def b(self) -> np.ndarray:
+        return self._ro(self._b[: self._n_m])
+
+    @property
+    def d(self) -> np.ndarray:
+        return self._ro(self._d[: self._n_m])
+
+    @property
+    def c(self) -> np.ndarray:
+        return self._ro(self._c[: self._n_m])
+
+    @property
+    def pa_deg(self) -> np.ndarray:
+        """(n_modules,) prototypical actions, degrees in [−180, 180)."""
+        return self._idx_to_deg(self._pa[: self._n_m])
+
+    @property
+    def path_length(self) -> int:
+        """Number of (j, α, z) triples stored for the current trial's replay."""
+        return len(self._path_module)
+
+    def path(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The current trial's (j(t), α(t), z(t+1)) triples, oldest first, as copies."""
+        return (np.array(self._path_module, dtype=np.int64), np.array(self._path_action, dtype=np.float64),
+                np.array(self._path_z, dtype=np.float64))
+
+    def tables(self) -> dict[str, dict[str, np.ndarray]]:
+        """Plain copies of the state: ``{"modules": {...}, "exemplars": {...}}`` for DataFrames.
+
+        modules: id, b, d, c, pa_deg, n_exemplars. exemplars: id, module, weight, radius,
+        centre (an (n, n_inputs) array) and v_00 … v_{n_inputs−1} (its columns).
+        """
+        n_e, n_m = self._n_e, self._n_m
+        module = self._ex_module[:n_e].copy()
+        counts = np.bincount(module[module >= 0], minlength=n_m)[:n_m].astype(np.int64)
+        centre = self._centres[:n_e].copy()
+        exemplars: dict[str, np.ndarray] = {
+            "id": np.arange(n_e, dtype=np.int64),
+            "module": module,
+            "weight": self._weights[:n_e].copy(),
+            "radius": self._radius[:n_e].copy(),
+            "centre": centre,
+        }
+        for k in range(self._config.n_inputs):
+            exemplars[f"v_{k:02d}"] = centre[:, k].copy()
+        modules = {
+            "id": np.arange(n_m, dtype=np.int64),
+            "b": self._b[:n_m].copy(),
+            "d": self._d[:n_m].copy(),
+            "c": self._c[:n_m].copy(),
+            "pa_deg": self.pa_deg.copy(),
+            "n_exemplars": counts,
+        }
+        return {"modules": modules, "exemplars": exemplars}
+
+    # ------------------------------------------------------------------ angles
+    def _idx_to_deg(self, idx: np.ndarray) -> np.ndarray:
+        return _wrap_deg_array(idx.astype(np.float64) * self._config.direction_step_deg)
+
+    def _nearest_idx(self, angle_deg: float) -> int:
+        """Index of the prototypical action nearest to an angle (ties: numpy's round-half-even)."""
+        n = self._config.n_directions
+        return int(np.rint(angle_deg / self._config.direction_step_deg)) % n
+
+    def _reflex_idx(self, reflex_action_deg: float) -> int:
+        idx = self._nearest_idx(reflex_action_deg)
+        off = abs(wrap_deg(reflex_action_deg - idx * self._config.direction_step_deg))
+        if not math.isfinite(reflex_action_deg) or off > 1e-6:
+            raise ValueError(
+                f"reflex_action_deg must be one of the {self._config.n_directions} prototypical directions "
+                f"(multiples of {self._config.direction_step_deg}°), got {reflex_action_deg!r}")
+        return idx
+
+    def _closer_prototype(self, action_deg: float, current_idx: int) -> int:
+        """§6.2/§6.4: the prototype π the action is strictly closer to than to pa_j (else pa_j)."""
+        step = self._config.direction_step_deg
+        pi = self._nearest_idx(action_deg)
+        to_pi = abs(wrap_deg(action_deg - pi * step))
+        to_pa = abs(wrap_deg(action_deg - current_idx * step))
+        return pi if to_pi < to_pa else current_idx
+
+    # ------------------------------------------------------------------ storage
+    def _grow_exemplars(self) -> None:
+        cap = 2 * self._centres.shape[0]
+        n = self._n_e
+        centres = np.zeros((cap, self._config.n_inputs))
+        centres[:n] = self._centres[:n]
+        self._centres = centres
+        for name, fill in (("_sqnorm", 0.0), ("_weights", 0.0), ("_radius", 0.0), ("_ex_module", -1)):
+            old = getattr(self, name)
+            new = np.full(cap, fill, dtype=old.dtype)
+            new[:n] = old[:n]
+            setattr(self, name, new)
+
+    def _grow_modules(self) -> None:
+        cap = 2 * self._b.shape[0]
+        n = self._n_m
+        for name in ("_b", "_d", "_c", "_pa"):
+            old = getattr(self, name)
+            new = np.zeros(cap, dtype=old.dtype)
+            new[:n] = old[:n]
+            setattr(self, name, new)
+
+    def _add_exemplar(self, v: np.ndarray, module: int, radius: float) -> int:
+        if self._n_e == self._centres.shape[0]:
+            self._grow_exemplars()
+        k = self._n_e
+        self._centres[k] = v
+        self._sqnorm[k] = float(v @ v)
+        self._ex_module[k] = module
+        self._weights[k] = 0.0  # §5.2: a new link starts at zero
+        self._radius[k] = radius
+        self._n_e += 1
+        return k
+
+    def _add_module(self, b: float, pa_idx: int) -> int:
+        if self._n_m == self._b.shape[0]:
+            self._grow_modules()
+        m = self._n_m
+        self._b[m] = b
+        self._d[m] = self._config.k_d
+        self._c[m] = 0
+        self._pa[m] = pa_idx
+        self._n_m += 1
+        return m
+
+    def _set_d(self, j: int, value: float) -> None:
+        self._d[j] = value
+        n = self._n_e
+        self._radius[:n][self._ex_module[:n] == j] = value  # exemplars share their module's width
+
+    # ------------------------------------------------------------------ activations
+    def _check_x(self, x: Any, name: str) -> np.ndarray:
+        arr = np.asarray(x, dtype=np.float64)
+        if arr.shape != (self._config.n_inputs,):
+            raise ValueError(f"{name} must have shape ({self._config.n_inputs},), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} contains NaN or infinity")
+        return arr
+
+    def _near(self, x: np.ndarray, extra: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Exemplars with ‖x − v‖ < radius + extra, with their exact distances (index order)."""
+        n = self._n_e
+        if n == 0:
+            return np.empty(0, dtype=np.int64), np.empty(0)
+        approx = self._sqnorm[:n] - 2.0 * (self._centres[:n] @ x) + float(x @ x)
+        limit = self._radius[:n] + extra
+        cand = np.flatnonzero(approx < limit * limit + _SCREEN_SLACK)
+        diff = self._centres[cand] - x
+        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        return cand, dist
+
+    def _activation(self, dist: np.ndarray, radius: np.ndarray) -> np.ndarray:
+        """a = max(0, 1 − r/d) (linear) or max(0, 1 − (r/d)²): 1 at the centre, 0 outside."""
+        ratio = dist / radius
+        if self._config.activation == "quadratic":
+            ratio = ratio * ratio
+        return np.maximum(0.0, 1.0 - ratio)
+
+    @staticmethod
+    def _most_active(act: np.ndarray) -> int:
+        """Position of the highest activation; ties go to the most recent exemplar.
+
+        Preferring the newest exemplar on a tie is what lets an exemplar of §6.3, created at
+        exactly a situation an older exemplar is centred on, be "the closest exemplar".
+        """
+        return int(act.shape[0] - 1 - np.argmax(act[::-1]))
+
+    def _classify(self, x: np.ndarray, extra: float = 0.0):
+        """Activations of exemplars near x and the most active one (−1 if none is active)."""
+        cand, dist = self._near(x, extra)
+        act = self._activation(dist, self._radius[cand]) if cand.size else np.empty(0)
+        active = act > 0.0
+        if not np.any(active):
+            return cand, dist, act, active, -1
+        pos = np.flatnonzero(active)
+        return cand, dist, act, active, int(cand[pos[self._most_active(act[pos])]])
+
+    # ------------------------------------------------------------------ decide
+    def decide(self, x: Any, reflex_action_deg: float, reflex: str | None, b_estimate: float) -> Decision:
+        """Choose the action for situation ``x`` (§4, §6.1).
+
+        ``reflex_action_deg`` and ``reflex`` are the reflexes' proposal for this situation
+        (used only when no module classifies it); ``b_estimate`` is the no-module estimate of
+        b for it (initialises b of a module founded by growth).
+        """
+        if self._pending is not None:
+            raise RuntimeError("Controller.decide called twice without learn in between")
+        x = self._check_x(x, "x")
+        cfg = self._config
+        # Screen wide enough for growth's overlap test too (one pass serves both).
+        extra = cfg.k_d if cfg.growth_overlap == "spheres" else 0.0
+        cand, dist, act, active, winner = self._classify(x, extra)
+        j = int(self._ex_module[winner]) if winner >= 0 else -1
+        if j < 0:
+            return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cand, dist, winner)
+
+        # §4.2: the winner's active exemplars feed the output unit.
+        in_j = active & (self._ex_module[cand] == j)
+        members, a_j = cand[in_j], act[in_j]
+        # Prototype: pa_j unless c_j is divisible by k_exp; then the best-b activated module's.
+        if self._c[j] % cfg.k_exp != 0:
+            pa_idx = int(self._pa[j])
+        else:
+            mods = np.unique(self._ex_module[cand[active]])
+            mods = mods[mods >= 0]
+            best = int(mods[np.argmax(self._b[mods])])  # ties: lowest module id
+            pa_idx = int(self._pa[best])
+        pa_deg = wrap_deg(pa_idx * cfg.direction_step_deg)
+        mu = float(self._weights[members] @ a_j)                       # eq. 6.1
+        sigma = cfg.sigma_per_c_deg * float(self._c[j])                # σ ∝ c_j
+        l = mu + sigma * float(self._rng.standard_normal()) if sigma > 0.0 else mu   # eq. 6.2
+        s = min(max(l, -cfg.s_max_deg), cfg.s_max_deg)                 # eq. 6.3
+        action = wrap_deg(pa_deg + s)
+        self._pending = _Pending("network", j, action, x.copy(), members, a_j, l, mu, sigma)
+        return Decision(action_deg=action, prototype_deg=pa_deg, exploration_deg=s, mu=mu, sigma=sigma, l=l,
+                        module=j, source="network", reflex=None, b_value=float(self._b[j]))
+
+    def _reflex_step(self, x: np.ndarray, reflex_action_deg: float, reflex: str | None, b_estimate: float,
+                     cand: np.ndarray, dist: np.ndarray, winner: int) -> Decision:
+        """§6.1 / §5.2: the reflex acts and growth puts the situation into a module."""
+        cfg = self._config
+        reflex_action_deg = float(reflex_action_deg)
+        pa_idx = self._reflex_idx(reflex_action_deg)
+        if not math.isfinite(float(b_estimate)):
+            raise ValueError(f"b_estimate must be finite, got {b_estimate!r}")
+        if winner >= 0:
+            # The most active exemplar belongs to no module (§6.3): it is the one growth assigns.
+            new_v = self._centres[winner].copy()
+            new_r = float(self._radius[winner])
+            cand, dist = self._near(new_v, new_r if cfg.growth_overlap == "spheres" else 0.0)
+        else:
+            new_v, new_r = x, cfg.k_d
+        m = self._growth_target(cand, dist, pa_idx, new_r)
+        if m < 0:
+            m = self._add_module(float(b_estimate), pa_idx)
+        if winner >= 0:
+            self._ex_module[winner] = m
+            self._radius[winner] = self._d[m]
+        else:
+            self._add_exemplar(new_v, m, float(self._d[m]))
+        action = wrap_deg(reflex_action_deg)
+        self._pending = _Pending("reflex", m, action, x.copy(), np.empty(0, dtype=np.int64), np.empty(0),
+                                 math.nan, math.nan, math.nan)
+        return Decision(action_deg=action, prototype_deg=wrap_deg(pa_idx * cfg.direction_step_deg),
+                        exploration_deg=0.0, mu=math.nan, sigma=math.nan, l=math.nan, module=-1,
+                        source="reflex", reflex=reflex, b_value=float(self._b[m]))
+
+    def _growth_target(self, cand: np.ndarray, dist: np.ndarray, pa_idx: int, new_r: float) -> int:
+        """§5.2: the module a new exemplar joins, or −1 to found a new one.
+
+        It joins a module when its field overlaps one of the module's exemplar fields and the
+        reflex equals the module's prototype; among several, the module owning the nearest
+        such exemplar.
+        """
+        if cand.size == 0:
+            return -1
+        mods = self._ex_module[cand]
+        assigned = mods >= 0
+        safe = np.where(assigned, mods, 0)
+        d_mod = self._d[safe]
+        if self._config.growth_overlap == "spheres":
+            overlap = dist < new_r + d_mod
+        else:
+            overlap = dist < d_mod
+        ok = assigned & overlap & (self._pa[safe] == pa_idx)
+        if not np.any(ok):
+            return -1
+        pos = np.flatnonzero(ok)
+        return int(mods[pos[np.argmin(dist[pos])]])
+
+    # ------------------------------------------------------------------ learn
+    def _winner_value(self, x_next: np.ndarray, b_estimate_next: float) -> float:
+        """b_i(t): b of the module winning the next situation, else the caller's estimate."""
+        *_, winner = self._classify(x_next)
+        i = int(self._ex_module[winner]) if winner >= 0 else -1
+        if i >= 0:
+            return float(self._b[i])
+        if not math.isfinite(float(b_estimate_next)):
+            raise ValueError(f"b_estimate_next must be finite, got {b_estimate_next!r}")
+        return float(b_estimate_next)
+
+    def _decrease_d(self, j: int) -> None:
+        """§6.2/§6.3: d_j −= d_step while d_j > k_d/2, never below k_d/2."""
+        floor = self._config.d_floor
+        if self._d[j] > floor:
+            self._set_d(j, max(float(self._d[j]) - self._config.d_step, floor))
+
+    def learn(self, z: float, x_next: Any, b_estimate_next: float) -> Learning:
+        """Learn from the reinforcement z(t+1) of the last decision and the next situation (§5, §6)."""
+        p = self._pending
+        if p is None:
+            raise RuntimeError("Controller.learn called without a decision to learn from")
+        z = float(z)
+        if not math.isfinite(z):
+            raise ValueError(f"z must be finite, got {z!r}")
+        x_next = self._check_x(x_next, "x_next")
+        cfg = self._config
+        j = p.module
+        delta = z + self._winner_value(x_next, b_estimate_next) - float(self._b[j])   # eq. 6.5's bracket
+        beta = cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty
+        if p.kind == "reflex":
+            # §6.1: the module growth put the situation into is j(t); only its b learns.
+            self._b[j] += beta * delta                                                  # eq. 6.5
+            opportunity = "unexperienced"
+        elif delta >= cfg.k_z:
+            opportunity = "within"
+            members, a = p.members, p.act
+            v = self._centres[members]
+            v += cfg.eta * a[:, None] * (p.x - v)                                       # eq. 6.6
+            self._centres[members] = v
+            self._sqnorm[members] = np.einsum("ij,ij->i", v, v)
+            if p.sigma > 0.0:
+                # eq. 6.8 in units of angle_unit_deg, converted back to degrees for w.
+                alpha = cfg.alpha_reward if delta > 0.0 else cfg.alpha_penalty
+                unit = cfg.angle_unit_deg
+                eligibility = a * ((p.l - p.mu) / unit) / (p.sigma / unit) ** 2
+                self._weights[members] += unit * alpha * delta * eligibility            # eq. 6.7
+            # σ = 0: l = μ, so eq. 6.8's numerator is 0; we take ε = 0 (its limit in mean).
+            self._b[j] += beta * delta                                                  # eq. 6.5
+            if delta > 0.0:   # reward
+                self._set_d(j, min(float(self._d[j]) + cfg.d_step, cfg.d_max))
+                self._c[j] = 0
+                self._pa[j] = self._closer_prototype(p.action_deg, int(self._pa[j]))
+            else:             # penalty
+                self._c[j] += 1
+                self._decrease_d(j)
+        else:
+            # §6.3: misclassified — shrink the module and leave an exemplar of no module at x.
+            opportunity = "badly"
+            self._decrease_d(j)
+            self._add_exemplar(p.x, -1, cfg.u_radius)
+        self._path_module.append(j)
+        self._path_action.append(p.action_deg)
+        self._path_z.append(z)
+        self._pending = None
+        return Learning(td_error=delta, opportunity=opportunity, b_value=float(self._b[j]), module=j)
+
+    # ------------------------------------------------------------------ end of trial
+    def end_trial(self, reached: bool) -> None:
+        """Close a trial: on reaching the goal replay the path in reverse (§6.4); clear it."""
+        if reached:
+            self._replay()
+        self._path_module.clear()
+        self._path_action.clear()
+        self._path_z.clear()
+        self._pending = None
+
+    def _replay(self) -> None:
+        """§6.4, from the last step back to the first, pa_j before b_j at every step.
+
+        δ = z(t+1) + b_{j(t+1)} − b_{j(t)} with b_{j(t+1)} already replayed (0 after the last
+        step: the goal ends the task). If δ ≥ k_z, pa_j moves to the prototype α(t) is closer
+        to; then b_j ← b_j + β δ (eq. 6.5).
+        """
+        cfg = self._config
+        v_next = 0.0
+        for t in range(len(self._path_module) - 1, -1, -1):
+            j = self._path_module[t]
+            delta = self._path_z[t] + v_next - float(self._b[j])
+            if delta >= cfg.k_z:
+                self._pa[j] = self._closer_prototype(self._path_action[t], int(self._pa[j]))
+            self._b[j] += (cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty) * delta
+            v_next = float(self._b[j])
+
+    # ------------------------------------------------------------------ maps
+    def greedy(self, X: Any) -> Greedy:
+        """Exploration-free answers for N situations (N, n_inputs), without side effects.
+
+        The winner is classified exactly as in ``decide``; the action is pa_j + clip(μ) (the
+        k_exp prototype switch and σ are exploration, so they are left out). Rows where the
+        reflexes would act get module −1 and NaN angles.
+        """
+        X = np.asarray(X, dtype=np.float64)
+        n_in = self._config.n_inputs
+        if X.ndim != 2 or X.shape[1] != n_in:
+            raise ValueError(f"X must have shape (N, {n_in}), got {X.shape}")
+        N, n = X.shape[0], self._n_e
+        module = np.full(N, -1, dtype=np.int64)
+        mu = np.full(N, np.nan)
+        if n > 0 and N > 0:
+            C, r, w, em = self._centres[:n], self._radius[:n], self._weights[:n], self._ex_module[:n]
+            rows = max(1, _GREEDY_CHUNK // n)
+            for start in range(0, N, rows):
+                Xb = X[start:start + rows]
+                approx = self._sqnorm[:n][None, :] - 2.0 * (Xb @ C.T) + np.einsum("ij,ij->i", Xb, Xb)[:, None]
+                ri, ci = np.nonzero(approx < (r * r)[None, :] + _SCREEN_SLACK)
+                diff = Xb[ri] - C[ci]
+                act = np.zeros((Xb.shape[0], n))
+                act[ri, ci] = self._activation(np.sqrt(np.einsum("ij,ij->i", diff, diff)), r[ci])
+                win = n - 1 - np.argmax(act[:, ::-1], axis=1)   # ties: most recent exemplar
+                has = act[np.arange(Xb.shape[0]), win] > 0.0
+                mod = np.where(has, em[win], -1)
+                mask = (em[None, :] == mod[:, None]) & (mod[:, None] >= 0)
+                module[start:start + rows] = mod
+                mu[start:start + rows] = np.where(mod >= 0, (act * w[None, :] * mask).sum(axis=1), np.nan)
+        ok = module >= 0
+        proto = np.full(N, np.nan)
+        proto[ok] = self._idx_to_deg(self._pa[module[ok]])
+        s = np.clip(mu, -self._config.s_max_deg, self._config.s_max_deg)
+        action = np.where(ok, _wrap_deg_array(proto + s), np.nan)
+        return Greedy(module=module, prototype_deg=proto, mu_deg=mu, action_deg=action)
+
+    # ------------------------------------------------------------------ construction from arrays
+    @classmethod
+    def from_arrays(cls, config: LearnerConfig | None = None, *, centres: Any, exemplar_module: Any, weights: Any,
+                    b: Any, d: Any, c: Any, pa_deg: Any, rng: np.random.Generator | None = None) -> Controller:
+        """A controller with the given exemplars and modules (e.g. for hand-built maps in tests).
+
+        centres (n, n_inputs) in any real values; exemplar_module (n,) ints in [−1, n_modules);
+        weights (n,) degrees; b, d, c, pa_deg (n_modules,) with d > 0, c ≥ 0 integers and
+        pa_deg multiples of 360/n_directions. Exemplars of module −1 get width ``u_radius``.
+        Raises ``ConfigError`` naming the offending argument.
+        """
+        ctl = cls(config, rng)
+        cfg = ctl._config
+        ctl._load_arrays(cfg, centres, exemplar_module, weights, b, d, c, pa_deg, where="Controller.from_arrays")
+        return ctl
+
+    def _load_arrays(self, cfg: LearnerConfig, centres: Any, exemplar_module: Any, weights: Any, b: Any, d: Any,
+                     c: Any, pa_deg: Any, *, where: str) -> None:
+        def real(name: str, value: Any, ndim: int) -> np.ndarray:
+            arr = np.asarray(value)
+            if arr.ndim != ndim or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+                raise ConfigError(f"{where}: {name} must be a {ndim}-D array of numbers, got shape {arr.shape} "
+                                  f"dtype {arr.dtype}")
+            arr = arr.astype(np.float64)
+            if not np.all(np.isfinite(arr)):
+                raise ConfigError(f"{where}: {name} contains NaN or infinity")
+            return arr
+
+        def integer(name: str, value: Any) -> np.ndarray:
+            arr = np.asarray(value)
+            if arr.ndim != 1 or not (np.issubdtype(arr.dtype, np.integer) or arr.size == 0):
+                raise ConfigError(f"{where}: {name} must be a 1-D integer array, got shape {arr.shape} "
+                                  f"dtype {arr.dtype}")
+            return arr.astype(np.int64)
+
+        V = real("centres", centres, 2) if np.asarray(centres).size else np.zeros((0, cfg.n_inputs))
+        if V.shape[1] != cfg.n_inputs:
+            raise ConfigError(f"{where}: centres must have {cfg.n_inputs} columns, got {V.shape[1]}")
+        n = V.shape[0]
+        em = integer("exemplar_module", exemplar_module)
+        w = real("weights", weights, 1)
+        bb, dd, pa = real("b", b, 1), real("d", d, 1), real("pa_deg", pa_deg, 1)
+        cc = integer("c", c)
+        n_m = bb.shape[0]
+        for name, arr, size in (("exemplar_module", em, n), ("weights", w, n), ("d", dd, n_m), ("c", cc, n_m),
+                                ("pa_deg", pa, n_m)):
+            if arr.shape[0] != size:
+                raise ConfigError(f"{where}: {name} has length {arr.shape[0]}, expected {size}")
+        if n and (em.min() < -1 or em.max() >= n_m):
+            raise ConfigError(f"{where}: exemplar_module must be in [-1, {n_m}), got values {em.min()}..{em.max()}")
+        if n_m and dd.min() <= 0:
+            raise ConfigError(f"{where}: d must be > 0, got {dd.min()}")
+        if n_m and cc.min() < 0:
+            raise ConfigError(f"{where}: c must be ≥ 0, got {cc.min()}")
+        step = cfg.direction_step_deg
+        idx = np.rint(pa / step)
+        if n_m and np.max(np.abs(pa - idx * step)) > 1e-6:
+            raise ConfigError(f"{where}: pa_deg must be multiples of {step}°, got {pa.tolist()}")
+        cap_e, cap_m = max(8, 1 << max(n - 1, 0).bit_length()), max(8, 1 << max(n_m - 1, 0).bit_length())
+        self._centres = np.zeros((cap_e, cfg.n_inputs))
+        self._centres[:n] = V
+        self._sqnorm = np.zeros(cap_e)
+        self._sqnorm[:n] = np.einsum("ij,ij->i", V, V)
+        self._ex_module = np.full(cap_e, -1, dtype=np.int64)
+        self._ex_module[:n] = em
+        self._weights = np.zeros(cap_e)
+        self._weights[:n] = w
+        self._b, self._d = np.zeros(cap_m), np.zeros(cap_m)
+        self._c, self._pa = np.zeros(cap_m, dtype=np.int64), np.zeros(cap_m, dtype=np.int64)
+        self._b[:n_m], self._d[:n_m], self._c[:n_m] = bb, dd, cc
+        self._pa[:n_m] = idx.astype(np.int64) % cfg.n_directions
+        self._radius = np.zeros(cap_e)
+        self._radius[:n] = np.where(em >= 0, dd[np.maximum(em, 0)] if n_m else 0.0, cfg.u_radius)
+        self._n_e, self._n_m = n, n_m
+
+    # ------------------------------------------------------------------ snapshots
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the whole learner to one ``.npz`` file (no pickle), atomically.
+
+        Arrays hold the exemplars, modules, the trial's replay path and any decision awaiting
+        its learning step; a JSON string holds the config, the generator's state and scalars.
+        """
+        path = Path(path)
+        p = self._pending
+        meta = {
+            "format": SNAPSHOT_FORMAT,
+            "version": SNAPSHOT_VERSION,
+            "config": self._config.to_dict(),
+            "rng": _jsonable(self._rng.bit_generator.state),
+            "pending": None if p is None else {"kind": p.kind, "module": p.module, "action_deg": p.action_deg,
+                                               "l": p.l, "mu": p.mu, "sigma": p.sigma},
+        }
+        n_e, n_m = self._n_e, self._n_m
+        arrays = {
+            "meta": np.array(json.dumps(meta, allow_nan=True)),
+            "centres": self._centres[:n_e], "exemplar_module": self._ex_module[:n_e],
+            "weights": self._weights[:n_e], "radius": self._radius[:n_e],
+            "b": self._b[:n_m], "d": self._d[:n_m], "c": self._c[:n_m], "pa_deg": self.pa_deg,
+            "path_module": np.array(self._path_module, dtype=np.int64),
+            "path_action_deg": np.array(self._path_action, dtype=np.float64),
+            "path_z": np.array(self._path_z, dtype=np.float64),
+            "pending_x": np.zeros(0) if p is None else p.x,
+            "pending_members": np.zeros(0, dtype=np.int64) if p is None else p.members,
+            "pending_act": np.zeros(0) if p is None else p.act,
+        }
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, **arrays)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Controller:
+        """Read a snapshot written by :meth:`save`; it continues exactly as the saved one would.
+
+        Raises ``DatasetError`` naming the file when it is missing or malformed.
+        """
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {key: data[key] for key in data.files}
+        except FileNotFoundError:
+            raise DatasetError(f"learner snapshot {path}: no such file") from None
+        except (OSError, ValueError) as exc:
+            raise DatasetError(f"learner snapshot {path}: not a readable .npz file ({exc})") from None
+        required = ("meta", "centres", "exemplar_module", "weights", "b", "d", "c", "pa_deg", "path_module",
+                    "path_action_deg", "path_z", "pending_x", "pending_members", "pending_act")
+        for key in required:
+            if key not in arrays:
+                raise DatasetError(f"learner snapshot {path}: missing array {key!r}")
+        try:
+            meta = json.loads(str(arrays["meta"]))
+        except json.JSONDecodeError as exc:
+            raise DatasetError(f"learner snapshot {path}: metadata is not JSON ({exc})") from None
+        if meta.get("format") != SNAPSHOT_FORMAT or meta.get("version") != SNAPSHOT_VERSION:
+            raise DatasetError(f"learner snapshot {path}: format {meta.get('format')!r} version "
+                               f"{meta.get('version')!r}, expected {SNAPSHOT_FORMAT!r} {SNAPSHOT_VERSION}")
+        config = LearnerConfig.from_dict(meta["config"], where=f"learner snapshot {path}: config")
+        rng = _generator_from_state(meta["rng"], path)
+        ctl = cls(config, rng)
+        try:
+            ctl._load_arrays(config, arrays["centres"], arrays["exemplar_module"], arrays["weights"], arrays["b"],
+                             arrays["d"], arrays["c"], arrays["pa_deg"], where=f"learner snapshot {path}")
+        except ConfigError as exc:
+            raise DatasetError(str(exc)) from None
+        # Widths are stored too: they equal d[module] / u_radius by construction; trust the file's bits.
+        radius = np.asarray(arrays["radius"], dtype=np.float64)
+        if radius.shape != (ctl._n_e,):
+            raise DatasetError(f"learner snapshot {path}: radius has shape {radius.shape}, expected ({ctl._n_e},)")
+        ctl._radius[: ctl._n_e] = radius
+        ctl._path_module = [int(v) for v in arrays["path_module"]]
+        ctl._path_action = [float(v) for v in arrays["path_action_deg"]]
+        ctl._path_z = [float(v) for v in arrays["path_z"]]
+        if not (len(ctl._path_module) == len(ctl._path_action) == len(ctl._path_z)):
+            raise DatasetError(f"learner snapshot {path}: path arrays differ in length")
+        pend = meta.get("pending")
+        if pend is not None:
+            ctl._pending = _Pending(str(pend["kind"]), int(pend["module"]), float(pend["action_deg"]),
+                                    np.asarray(arrays["pending_x"], dtype=np.float64).copy(),
+                                    np.asarray(arrays["pending_members"], dtype=np.int64).copy(),
+                                    np.asarray(arrays["pending_act"], dtype=np.float64).copy(),
+                                    float(pend["l"]), float(pend["mu"]), float(pend["sigma"]))
+        return ctl
+
+
+def _jsonable(value: Any) -> Any:
+    """Generator states hold Python ints (any size) and, for MT19937, an array: make them JSON."""
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return {"__ndarray__": value.tolist(), "dtype": str(value.dtype)}
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def _from_jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        if "__ndarray__" in value:
+            return np.asarray(value["__ndarray__"], dtype=value["dtype"])
+        return {k: _from_jsonable(v) for k, v in value.items()}
+    return value
+
+
+def _generator_from_state(state: Any, path: Path) -> np.random.Generator:
+    state = _from_jsonable(state)
+    name = state.get("bit_generator") if isinstance(state, dict) else None
+    if name not in ("PCG64", "PCG64DXSM", "Philox", "SFC64", "MT19937"):
+        raise DatasetError(f"learner snapshot {path}: unknown bit generator {name!r}")
+    bit_generator = getattr(np.random, name)()
+    bit_generator.state = state
+    return np.random.Generator(bit_generator)
