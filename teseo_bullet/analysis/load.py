@@ -33,9 +33,26 @@ def open_dataset(path: str | Path) -> Dataset:
 
 
 def dataset_worlds(ds: Dataset) -> dict[str, World]:
-    """Every world the dataset's trials used, by name, rebuilt from the manifest's stored text."""
-    names = list(ds.manifest.get("worlds", {})) or [ds.manifest["world"]["name"]]
-    return {name: ds.world(name) for name in names}
+    """Every world the dataset's trials used, by name, rebuilt from the manifest's stored text.
+
+    The base world (``manifest["world"]``) comes first.
+    """
+    from teseo_bullet.world import load_world_text
+
+    entries = [ds.manifest["world"], *ds.manifest.get("worlds", {}).values()]
+    out: dict[str, World] = {}
+    for entry in entries:
+        if entry["name"] not in out:
+            out[entry["name"]] = load_world_text(entry["text"], entry["name"])
+    return out
+
+
+def base_world(ds: Dataset) -> World:
+    """The world the dataset's learning trials ran in (``manifest["world"]``)."""
+    from teseo_bullet.world import load_world_text
+
+    entry = ds.manifest["world"]
+    return load_world_text(entry["text"], entry["name"])
 
 
 def snapshot_trials(ds: Dataset, run: int) -> list[int]:
@@ -69,6 +86,7 @@ def config_value(ds: Dataset, *keys: str, default: Any = None) -> Any:
 
 __all__ = [
     "Dataset",
+    "base_world",
     "config_value",
     "dataset_worlds",
     "experiment_name",

@@ -124,7 +124,7 @@ def build_report(
 
     trials = ds.trials()
     worlds = dataset_worlds(ds)
-    base = ds.world()
+    base = worlds[ds.manifest["world"]["name"]]
     phases = list(dict.fromkeys(trials.sort_values(["run", "trial"])["phase"].astype(str)))
     figures: dict[str, Path] = {}
     notes: list[str] = []

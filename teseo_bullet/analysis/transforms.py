@@ -183,17 +183,29 @@ def phase_summary(
     return pd.concat(parts, ignore_index=True)
 
 
-def shortest_path_length(world: Any, start_xy: tuple[float, float], goal_xy: tuple[float, float], *, robot_radius: float = 0.23) -> float:
-    """Length (m) of the shortest collision-free path for a disc of ``robot_radius`` (grid planner).
+def shortest_path_length(
+    world: Any,
+    start_xy: tuple[float, float],
+    goal_xy: tuple[float, float],
+    *,
+    robot_radius: float = 0.23,
+    cell: float = 0.05,
+) -> float:
+    """Length (m) of the shortest collision-free path for a disc of ``robot_radius``.
 
     ``world`` is a :class:`teseo_bullet.world.World`; the planner is
-    :func:`teseo_bullet.planning.shortest_path`. Returns ``nan`` when no path exists.
+    :func:`teseo_bullet.planning.shortest_path` (A* on a grid of step ``cell`` m, then
+    line-of-sight shortcuts: within about one cell of the true length). Returns ``nan`` when
+    no path exists (or the start or goal is not free for that radius).
     """
-    from teseo_bullet.planning import shortest_path
+    from teseo_bullet.planning import NoPathError, shortest_path
 
-    result = shortest_path(world, (float(start_xy[0]), float(start_xy[1])), (float(goal_xy[0]), float(goal_xy[1])), robot_radius=robot_radius)
-    length = getattr(result, "length", None)
-    return float("nan") if length is None else float(length)
+    try:
+        result = shortest_path(world, (float(start_xy[0]), float(start_xy[1])), (float(goal_xy[0]), float(goal_xy[1])),
+                               robot_radius=robot_radius, cell=cell)
+    except NoPathError:
+        return float("nan")
+    return float(result.length)
 
 
 def path_efficiency(
@@ -201,6 +213,7 @@ def path_efficiency(
     worlds: Any,
     *,
     robot_radius: float = 0.23,
+    cell: float = 0.05,
     planner: Callable[..., float] | None = None,
 ) -> pd.DataFrame:
     """Add ``shortest_path`` (m) and ``path_efficiency`` = ``path_length / shortest_path`` per trial.
@@ -210,10 +223,15 @@ def path_efficiency(
     start to its goal, for a disc of ``robot_radius``; it is computed once per distinct
     (world, start, goal). The ratio is ≥ 1 for a detour, and may dip just below 1 because a trial
     ends as soon as the robot is within the goal radius. ``planner`` replaces
-    :func:`shortest_path_length` (same signature), e.g. to test without the grid planner.
+    :func:`shortest_path_length` (called as ``planner(world, start, goal, robot_radius=...)``),
+    e.g. to test without the grid planner; ``cell`` (m) is the grid planner's step.
     """
     _require(trials, ["start_x", "start_y", "goal_x", "goal_y", "path_length"], "path_efficiency")
-    plan = planner or shortest_path_length
+    if planner is None:
+        def plan(world: Any, start: tuple[float, float], goal: tuple[float, float], *, robot_radius: float) -> float:
+            return shortest_path_length(world, start, goal, robot_radius=robot_radius, cell=cell)
+    else:
+        plan = planner
     out = trials.copy()
     names = out["world"].astype(str) if "world" in out.columns else pd.Series([""] * len(out), index=out.index)
     cache: dict[tuple[str, float, float, float, float], float] = {}

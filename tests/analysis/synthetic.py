@@ -1,0 +1,147 @@
+"""A tiny synthetic dataset folder in the agreed layout, written with pyarrow (no simulator).
+
+The steps walk a straight line from the world's start towards its goal with seeded noise, so
+their numbers are meaningless but the tables are consistent: each trial's row agrees with its
+steps (count, reflex share, clearance, path length, total reinforcement).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from teseo_bullet.experiments.schema import PROBE_SCHEMA, SCHEMA_VERSION, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+from teseo_bullet.world import load_world
+
+PAPER_PHASES: tuple[tuple[str, int], ...] = (("learn", 3),)
+OBSTACLE_PHASES: tuple[tuple[str, int], ...] = (("learn", 3), ("obstacle", 1), ("after", 1))
+GOAL_CHANGE_PHASES: tuple[tuple[str, int], ...] = (("learn", 3), ("goal2", 2), ("goal1", 1))
+
+
+def _table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
+    return pa.Table.from_pandas(df[[f.name for f in schema]], schema=schema, preserve_index=False)
+
+
+def _world_entry(name: str) -> dict[str, str]:
+    text = load_world(name).to_toml()
+    return {"name": name, "source": f"{name}.toml", "sha256": hashlib.sha256(text.encode()).hexdigest(), "text": text}
+
+
+def write_synthetic_dataset(
+    root: Path,
+    *,
+    runs: int = 2,
+    phases: Sequence[tuple[str, int]] = PAPER_PHASES,
+    world: str = "office",
+    phase_worlds: dict[str, str] | None = None,
+    seed: int = 0,
+    probe_spacing: float = 0.5,
+    snapshot: Callable[[int, int, Path], None] | None = None,
+) -> Path:
+    """Write a dataset with ``runs`` runs of ``phases`` (name, trials) into ``root``; return ``root``.
+
+    ``phase_worlds`` names the world of a phase (default: ``world``). ``snapshot(run, trial, path)``,
+    when given, writes the controller snapshot of each trial (e.g. ``Controller.save``).
+    """
+    root.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    base = load_world(world)
+    phase_worlds = phase_worlds or {}
+    names = list(dict.fromkeys([world, *phase_worlds.values()]))
+    (root / "steps").mkdir(exist_ok=True)
+    trial_rows: list[dict[str, Any]] = []
+    for run in range(runs):
+        step_rows: list[dict[str, Any]] = []
+        trial = 0
+        for phase, n in phases:
+            for _ in range(n):
+                trial += 1
+                w = load_world(phase_worlds.get(phase, world))
+                goal = w.goal if phase != "goal2" else (w.goal[0] - 3.0, w.goal[1])
+                sx, sy = w.start[0], w.start[1]
+                n_steps = int(20 - 2 * trial + rng.integers(0, 3))
+                frac = np.linspace(0.0, 0.97, n_steps + 1)
+                xs = sx + frac * (goal[0] - sx) + rng.normal(0, 0.05, n_steps + 1)
+                ys = sy + frac * (goal[1] - sy) + rng.normal(0, 0.05, n_steps + 1)
+                reflex = rng.uniform(size=n_steps) < 1.0 / trial
+                reward = -rng.uniform(0, 1, n_steps)
+                min_range = rng.uniform(0.05, 1.5, n_steps)
+                collision = rng.uniform(size=n_steps) < 0.05
+                emergency = rng.uniform(size=n_steps) < 0.05
+                n_ex = np.cumsum(reflex) + 3 * (trial - 1)
+                for k in range(n_steps):
+                    row = {
+                        "run": run, "trial": trial, "step": k, "phase": phase, "t": 1.2 * k,
+                        "x": xs[k], "y": ys[k], "heading": math.atan2(goal[1] - sy, goal[0] - sx),
+                        "odo_x": xs[k], "odo_y": ys[k], "odo_heading": 0.0, "goal_x": goal[0], "goal_y": goal[1],
+                        "action_deg": 22.5 * rng.integers(-2, 3), "prototype_deg": 0.0, "exploration_deg": 0.0,
+                        "mu": 0.0, "sigma": 0.0,
+                        "source": "reflex" if reflex[k] else "network",
+                        "reflex": "avoid_collision" if reflex[k] else None,
+                        "module": -1 if reflex[k] else int(rng.integers(0, 5)),
+                        "reward": reward[k], "td_error": 0.0, "b_value": -5.0,
+                        "n_exemplars": int(n_ex[k]), "n_modules": int((n_ex[k] + 1) // 2),
+                        "collision": bool(collision[k]), "emergency": bool(emergency[k]), "bumpers": 0,
+                        "min_range": min_range[k], "terminated": k == n_steps - 1, "truncated": False,
+                    }
+                    row.update({c: v for c, v in zip(SITUATION_COLUMNS, rng.uniform(size=40), strict=True)})
+                    step_rows.append(row)
+                trial_rows.append(
+                    {
+                        "run": run, "trial": trial, "phase": phase, "world": w.name,
+                        "goal_x": goal[0], "goal_y": goal[1], "start_x": sx, "start_y": sy,
+                        "final_x": xs[-1], "final_y": ys[-1], "steps": n_steps,
+                        "total_reinforcement": float(np.float32(reward).astype(np.float64).sum()),
+                        "reached": True, "truncated": False,
+                        "collisions": int(collision.sum()), "emergencies": int(emergency.sum()),
+                        "path_length": float(np.hypot(np.diff(xs), np.diff(ys)).sum()),
+                        "min_clearance": float(min_range.min()), "reflex_share": float(reflex.mean()),
+                        "n_exemplars": int(n_ex[-1]), "n_modules": int((n_ex[-1] + 1) // 2), "sim_seconds": 1.2 * n_steps,
+                    }
+                )
+                if snapshot is not None:
+                    path = root / "controller" / f"run-{run:03d}" / f"trial-{trial:02d}.npz"
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    snapshot(run, trial, path)
+        pq.write_table(_table(pd.DataFrame(step_rows), STEPS_SCHEMA), root / "steps" / f"run-{run:03d}.parquet")
+    pq.write_table(_table(pd.DataFrame(trial_rows), TRIALS_SCHEMA), root / "trials.parquet")
+
+    # The probe grid: free grid points of the world's probe region, random situations.
+    xmin, ymin, xmax, ymax = base.region("probe")
+    gx, gy = np.meshgrid(np.arange(xmin + 0.25, xmax, probe_spacing), np.arange(ymin + 0.25, ymax, probe_spacing))
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    pts = pts[base.signed_distance(pts) > 0.25]
+    goals = [(0, base.goal)] + ([(1, (base.goal[0] - 3.0, base.goal[1]))] if any(p == "goal2" for p, _ in phases) else [])
+    probe_rows = []
+    for goal_id, goal in goals:
+        for x, y in pts:
+            row = {"goal_id": goal_id, "x": x, "y": y, "goal_x": goal[0], "goal_y": goal[1],
+                   "goal_bearing": math.atan2(goal[1] - y, goal[0] - x)}
+            row.update({c: v for c, v in zip(SITUATION_COLUMNS, rng.uniform(size=40), strict=True)})
+            probe_rows.append(row)
+    pq.write_table(_table(pd.DataFrame(probe_rows), PROBE_SCHEMA), root / "probe.parquet")
+
+    worlds = {name: _world_entry(name) for name in names}
+    manifest = {
+        "schema_version": SCHEMA_VERSION,
+        "experiment": "synthetic",
+        "config": {},
+        "versions": {},
+        "world": worlds[world],
+        "worlds": worlds,
+        "seed": {"entropy": seed},
+        "runs": [{"run": r, "seed": {"entropy": seed, "spawn_key": [r]}, "status": "complete", "files": {}} for r in range(runs)],
+        "files": {},
+        "timing": {},
+    }
+    (root / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
+    return root
