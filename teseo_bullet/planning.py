@@ -1,0 +1,313 @@
+"""Shortest collision-free paths for a disc robot in a :class:`~teseo_bullet.world.World`.
+
+Used to measure a world (the office's shortest path must be 9–11 m, SPEC §1), to compare
+learned trajectories with the best possible one, and to draw random free starts. Pure numpy:
+
+1. an occupancy grid of the obstacles inflated by the robot's radius (exact signed distances
+   to boxes and circles, so no polygonisation error) and by the world's bounds;
+2. A* on the 8-connected grid (``heapq``), with an admissible octile heuristic;
+3. line-of-sight shortcutting in continuous space, so the length approaches the Euclidean
+   shortest path (the grid path alone would be up to ≈ 8 % longer).
+"""
+
+from __future__ import annotations
+
+import functools
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from teseo_bullet.errors import WorldError
+from teseo_bullet.world import ROBOT_RADIUS, World
+
+_SQRT2 = math.sqrt(2.0)
+_MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
+          (1, 1, _SQRT2), (1, -1, _SQRT2), (-1, 1, _SQRT2), (-1, -1, _SQRT2)]
+
+
+class NoPathError(WorldError):
+    """No collision-free path exists between the two points for a robot of that size."""
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A shortest path: its length (m) and its vertices, (N, 2), from start to goal."""
+
+    length: float
+    points: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Grid:
+    x0: float  # centre of cell (0, 0)
+    y0: float
+    cell: float
+    free: np.ndarray  # (ny, nx) bool
+
+    def centre(self, iy: int, ix: int) -> tuple[float, float]:
+        return (self.x0 + ix * self.cell, self.y0 + iy * self.cell)
+
+
+def point_free(world: World, points: np.ndarray, robot_radius: float = ROBOT_RADIUS,
+               clearance: float = 0.0) -> np.ndarray:
+    """Whether a disc of ``robot_radius + clearance`` centred at each (N, 2) point is collision-free.
+
+    The disc must also lie inside the world's bounds.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    r = robot_radius + clearance
+    xmin, ymin, xmax, ymax = world.bounds
+    inside = ((pts[:, 0] - r >= xmin) & (pts[:, 0] + r <= xmax)
+              & (pts[:, 1] - r >= ymin) & (pts[:, 1] + r <= ymax))
+    return inside & (world.signed_distance(pts) >= r)
+
+
+def _grid(world: World, inflate: float, cell: float) -> _Grid:
+    if not (cell > 0 and math.isfinite(cell)):
+        raise ValueError(f"cell must be a positive number of metres, got {cell!r}")
+    xmin, ymin, xmax, ymax = world.bounds
+    nx = max(1, int(math.floor((xmax - xmin) / cell)))
+    ny = max(1, int(math.floor((ymax - ymin) / cell)))
+    x0 = xmin + 0.5 * ((xmax - xmin) - (nx - 1) * cell)  # centre the lattice in the bounds
+    y0 = ymin + 0.5 * ((ymax - ymin) - (ny - 1) * cell)
+    xs = x0 + cell * np.arange(nx)
+    ys = y0 + cell * np.arange(ny)
+    gx, gy = np.meshgrid(xs, ys)
+    free = point_free(world, np.column_stack([gx.ravel(), gy.ravel()]), inflate, 0.0).reshape(ny, nx)
+    return _Grid(x0, y0, cell, free)
+
+
+def _nearest_free_cell(grid: _Grid, world: World, xy: tuple[float, float], inflate: float,
+                       what: str) -> tuple[int, int]:
+    """The free grid cell nearest ``xy`` that ``xy`` can see in a straight line."""
+    ix = int(round((xy[0] - grid.x0) / grid.cell))
+    iy = int(round((xy[1] - grid.y0) / grid.cell))
+    ny, nx = grid.free.shape
+    for ring in range(0, 4):  # the point itself is free, so a free cell is within a few cells
+        best = None
+        for jy in range(iy - ring, iy + ring + 1):
+            for jx in range(ix - ring, ix + ring + 1):
+                if 0 <= jx < nx and 0 <= jy < ny and grid.free[jy, jx]:
+                    c = grid.centre(jy, jx)
+                    d = math.hypot(c[0] - xy[0], c[1] - xy[1])
+                    if (best is None or d < best[0]) and _visible(world, xy, c, inflate, grid.cell):
+                        best = (d, (jy, jx))
+        if best is not None:
+            return best[1]
+    raise NoPathError(f"{world.source}: {what} ({xy[0]:g}, {xy[1]:g}) is not free for a robot of radius "
+                      f"{inflate:g} m (obstacle or bounds too close)")
+
+
+def _astar(grid: _Grid, s: tuple[int, int], g: tuple[int, int]) -> list[tuple[int, int]] | None:
+    free = grid.free
+    ny, nx = free.shape
+    cost = np.full((ny, nx), np.inf)
+    parent = np.full((ny, nx), -1, dtype=np.int64)
+    gy, gx = g
+
+    def h(iy: int, ix: int) -> float:  # octile distance: exact on an obstacle-free 8-grid
+        dx, dy = abs(ix - gx), abs(iy - gy)
+        return (dx + dy) + (_SQRT2 - 2.0) * min(dx, dy)
+
+    cost[s] = 0.0
+    heap = [(h(*s), 0.0, s[0], s[1])]
+    while heap:
+        _, c, iy, ix = heapq.heappop(heap)
+        if c > cost[iy, ix]:
+            continue
+        if (iy, ix) == g:
+            break
+        for dx, dy, step in _MOVES:
+            jx, jy = ix + dx, iy + dy
+            if not (0 <= jx < nx and 0 <= jy < ny) or not free[jy, jx]:
+                continue
+            if dx and dy and not (free[iy, jx] and free[jy, ix]):
+                continue  # no diagonal squeeze between two blocked cells
+            nc = c + step
+            if nc < cost[jy, jx]:
+                cost[jy, jx] = nc
+                parent[jy, jx] = iy * nx + ix
+                heapq.heappush(heap, (nc + h(jy, jx), nc, jy, jx))
+    if not math.isfinite(cost[g]):
+        return None
+    path = [g]
+    k = parent[g]
+    while k >= 0:
+        path.append((int(k // nx), int(k % nx)))
+        k = parent[path[-1]]
+    return path[::-1]
+
+
+def _visible(world: World, a: tuple[float, float] | np.ndarray, b: tuple[float, float] | np.ndarray,
+             inflate: float, cell: float) -> bool:
+    """Whether the straight segment a-b keeps a disc of radius ``inflate`` free everywhere.
+
+    Sampled at a quarter of a cell; a sample spacing ``h`` can miss an intrusion of at most
+    h²/(8·inflate) (a few 0.1 mm here), far below the grid's own resolution.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    n = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (0.25 * cell))) + 1)
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return bool(point_free(world, a + t * (b - a), inflate).all())
+
+
+def _shortcut(world: World, pts: np.ndarray, inflate: float, cell: float) -> np.ndarray:
+    """Greedy line-of-sight smoothing: keep a vertex only where the straight line breaks."""
+    # first pass, linear in the path: extend each segment while it stays visible
+    keep = [0]
+    i = 0
+    for j in range(2, len(pts)):
+        if not _visible(world, pts[i], pts[j], inflate, cell):
+            i = j - 1
+            keep.append(i)
+    keep.append(len(pts) - 1)
+    pts = pts[keep]
+    # second pass on the few remaining vertices: from each, jump to the farthest visible one
+    out = [0]
+    i = 0
+    while i < len(pts) - 1:
+        j = len(pts) - 1
+        while j > i + 1 and not _visible(world, pts[i], pts[j], inflate, cell):
+            j -= 1
+        out.append(j)
+        i = j
+    pts = pts[out]
+    return _tighten(world, pts, inflate, cell)
+
+
+def _tighten(world: World, pts: np.ndarray, inflate: float, cell: float, sweeps: int = 40) -> np.ndarray:
+    """Pull the path taut like a string: slide each interior vertex towards the midpoint of
+    its neighbours while both its segments stay free, and drop vertices that became useless.
+
+    Shortcutting alone leaves vertices on grid cell centres around the arcs that a disc
+    robot's shortest path follows round a corner; this removes most of that excess.
+    """
+    pts = pts.copy()
+    for _ in range(sweeps):
+        moved = False
+        i = 1
+        while i < len(pts) - 1:
+            a, b = pts[i - 1], pts[i + 1]
+            if _visible(world, a, b, inflate, cell):
+                pts = np.delete(pts, i, axis=0)
+                moved = True
+                continue
+            mid = 0.5 * (a + b)
+            for lam in (0.5, 0.2, 0.05):
+                cand = pts[i] + lam * (mid - pts[i])
+                if np.hypot(*(cand - pts[i])) < 1e-4:
+                    break
+                if _visible(world, a, cand, inflate, cell) and _visible(world, cand, b, inflate, cell):
+                    pts[i] = cand
+                    moved = True
+                    break
+            i += 1
+        if not moved:
+            break
+    return pts
+
+
+def shortest_path(world: World, start_xy: tuple[float, float], goal_xy: tuple[float, float], *,
+                  robot_radius: float = ROBOT_RADIUS, clearance: float = 0.0, cell: float = 0.05) -> PlanResult:
+    """Shortest collision-free path of a disc robot between two points.
+
+    ``robot_radius + clearance`` inflates every obstacle; ``cell`` is the grid step (m).
+    The result is within about one cell of the true Euclidean shortest path. Raises
+    :class:`NoPathError` (a WorldError) when the two points are not connected.
+    """
+    inflate = robot_radius + clearance
+    s_xy = (float(start_xy[0]), float(start_xy[1]))
+    g_xy = (float(goal_xy[0]), float(goal_xy[1]))
+    for what, xy in (("start", s_xy), ("goal", g_xy)):
+        if not point_free(world, np.array([xy]), inflate)[0]:
+            raise NoPathError(f"{world.source}: {what} ({xy[0]:g}, {xy[1]:g}) is not free for a robot "
+                              f"of radius {inflate:g} m")
+    if _visible(world, s_xy, g_xy, inflate, cell):
+        d = math.hypot(g_xy[0] - s_xy[0], g_xy[1] - s_xy[1])
+        return PlanResult(d, np.array([s_xy, g_xy]))
+    grid = _grid(world, inflate, cell)
+    s = _nearest_free_cell(grid, world, s_xy, inflate, "start")
+    g = _nearest_free_cell(grid, world, g_xy, inflate, "goal")
+    cells = _astar(grid, s, g)
+    if cells is None:
+        raise NoPathError(f"{world.source}: no collision-free path from ({s_xy[0]:g}, {s_xy[1]:g}) to "
+                          f"({g_xy[0]:g}, {g_xy[1]:g}) for a robot of radius {inflate:g} m")
+    pts = np.array([s_xy] + [grid.centre(iy, ix) for iy, ix in cells] + [g_xy])
+    pts = _shortcut(world, pts, inflate, cell)
+    length = float(np.hypot(*np.diff(pts, axis=0).T).sum())
+    return PlanResult(length, pts)
+
+
+def free_mask(world: World, xs: np.ndarray, ys: np.ndarray, robot_radius: float = ROBOT_RADIUS, *,
+              reachable: bool = False, cell: float = 0.05) -> np.ndarray:
+    """Where a robot of ``robot_radius`` could stand, on the grid ``meshgrid(xs, ys)``: (len(ys), len(xs)) bool.
+
+    With ``reachable=True`` only the points connected to the world's start (through the
+    8-connected planning grid of step ``cell``) count: this removes ground that lies inside
+    the bounds but outside the walls, e.g. in a probe rectangle.
+    """
+    gx, gy = np.meshgrid(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float))
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    mask = point_free(world, pts, robot_radius)
+    if reachable:
+        mask &= _reachable(world, robot_radius, cell, pts)
+    return mask.reshape(gx.shape)
+
+
+@functools.lru_cache(maxsize=8)
+def _component(world: World, robot_radius: float, cell: float) -> tuple[_Grid, np.ndarray]:
+    """The planning grid and the cells connected to the world's start (cached per world)."""
+    grid = _grid(world, robot_radius, cell)
+    comp = np.zeros_like(grid.free)
+    s = _nearest_free_cell(grid, world, world.start[:2], robot_radius, "start")
+    ny, nx = grid.free.shape
+    stack = [s]
+    comp[s] = True
+    while stack:  # flood fill with the planner's connectivity (diagonals need both sides free)
+        iy, ix = stack.pop()
+        for dx, dy, _ in _MOVES:
+            jx, jy = ix + dx, iy + dy
+            if 0 <= jx < nx and 0 <= jy < ny and grid.free[jy, jx] and not comp[jy, jx]:
+                if dx and dy and not (grid.free[iy, jx] and grid.free[jy, ix]):
+                    continue
+                comp[jy, jx] = True
+                stack.append((jy, jx))
+    comp.setflags(write=False)
+    return grid, comp
+
+
+def _reachable(world: World, robot_radius: float, cell: float, pts: np.ndarray) -> np.ndarray:
+    grid, comp = _component(world, float(robot_radius), float(cell))
+    ny, nx = comp.shape
+    ix = np.clip(np.rint((pts[:, 0] - grid.x0) / cell).astype(int), 0, nx - 1)
+    iy = np.clip(np.rint((pts[:, 1] - grid.y0) / cell).astype(int), 0, ny - 1)
+    # a free point whose nearest cell is blocked (it sits within half a cell of the
+    # inflated boundary) takes any reachable neighbour cell
+    ok = comp[iy, ix]
+    for ddy in (-1, 0, 1):
+        for ddx in (-1, 0, 1):
+            ok |= comp[np.clip(iy + ddy, 0, ny - 1), np.clip(ix + ddx, 0, nx - 1)]
+    return ok
+
+
+def sample_free_start(world: World, region: str | tuple[float, float, float, float],
+                      rng: np.random.Generator, robot_radius: float = ROBOT_RADIUS,
+                      max_tries: int = 10_000) -> tuple[float, float, float]:
+    """A random start pose (x, y, heading rad) uniform over the free, reachable part of a region.
+
+    ``region`` is a region name of the world or a rectangle (xmin, ymin, xmax, ymax). The
+    heading is uniform in [-π, π). Rejection sampling, deterministic for a given ``rng``.
+    """
+    rect = world.region(region) if isinstance(region, str) else tuple(float(v) for v in region)
+    xmin, ymin, xmax, ymax = rect
+    for _ in range(max_tries):
+        x = float(rng.uniform(xmin, xmax))
+        y = float(rng.uniform(ymin, ymax))
+        heading = float(rng.uniform(-math.pi, math.pi))
+        if point_free(world, np.array([[x, y]]), robot_radius)[0] and \
+                free_mask(world, np.array([x]), np.array([y]), robot_radius, reachable=True)[0, 0]:
+            return (x, y, heading)
+    raise WorldError(f"{world.source}: region {region!r}: no free reachable point found in {max_tries} tries")
