@@ -1,0 +1,89 @@
+"""``teseo-bullet run [EXPERIMENT]``: run an experiment into a Parquet dataset.
+
+With no arguments: the paper's experiment (15 runs x 15 trials in the office, seed 0) into
+``datasets/paper/``. Every input is checked before any file is created.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from teseo_bullet.errors import ConfigError
+
+DEFAULT_OUT = Path("datasets")
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("experiment", nargs="?", default="paper",
+                        help="paper (default), obstacle or goal-change")
+    parser.add_argument("--runs", type=int, default=None, help="number of runs (default 15)")
+    parser.add_argument("--trials", type=int, default=None,
+                        help="trials of the 'learn' phase (default: paper 15, obstacle/goal-change 10)")
+    parser.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    parser.add_argument("--world", default=None,
+                        help="built-in world name or .toml file for the learning phases (default: office)")
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="decision steps after which a trial is truncated (default 300)")
+    parser.add_argument("--out", type=Path, default=None, help="dataset folder (default: datasets/EXPERIMENT)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="local worker processes (default: min(runs, CPU count)); 1 = in this process")
+    parser.add_argument("--backend", default="local", help="local (process pool, default) or ray")
+    parser.add_argument("--ray-address", default=None, help="Ray cluster address (default: start a local Ray)")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--resume", action="store_true", help="continue an interrupted dataset: skip complete runs")
+    group.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def build(args: argparse.Namespace):
+    """The configuration tree and output folder from the arguments (checks them; creates nothing)."""
+    from teseo_bullet import MAX_EPISODE_STEPS
+    from teseo_bullet.experiments.backends import BACKENDS
+    from teseo_bullet.experiments.config import DEFAULT_RUNS, TeseoConfig, experiment_config
+
+    if args.backend not in BACKENDS:
+        raise ConfigError(f"--backend must be one of {', '.join(BACKENDS)}, got {args.backend!r}")
+    if args.workers is not None and args.workers <= 0:
+        raise ConfigError(f"--workers must be a positive integer, got {args.workers}")
+    if args.ray_address is not None and args.backend != "ray":
+        raise ConfigError("--ray-address needs --backend ray")
+    exp = experiment_config(
+        args.experiment,
+        runs=DEFAULT_RUNS if args.runs is None else args.runs,
+        trials=args.trials,
+        seed=args.seed,
+        world=args.world,
+        max_steps=MAX_EPISODE_STEPS if args.max_steps is None else args.max_steps,
+    )
+    out = args.out if args.out is not None else DEFAULT_OUT / args.experiment
+    return TeseoConfig(experiment=exp), out
+
+
+def main(args: argparse.Namespace) -> int:
+    from teseo_bullet.experiments import backends
+    from teseo_bullet.experiments.config import total_trials
+    from teseo_bullet.experiments.dataset import Dataset
+    from teseo_bullet.experiments.runner import execute_plan, format_table1, plan_experiment, table1
+
+    tree, out = build(args)
+    if args.backend == "ray":
+        backends.import_ray()
+    plan = plan_experiment(tree, out, resume=args.resume, overwrite=args.overwrite)
+    exp = tree.experiment
+    if not plan.todo_runs and not plan.need_probe:
+        print(f"{out}: all {exp.runs} runs already complete")
+    manifest = execute_plan(tree, plan, workers=args.workers, backend=args.backend,
+                            ray_address=args.ray_address, show_progress=not args.quiet)
+    trials = Dataset(out).trials()
+    n_steps = int(trials["steps"].sum())
+    n_bytes = sum(e["bytes"] for r in manifest["runs"] for e in r["files"].values()) + sum(
+        e["bytes"] for e in manifest["files"].values())
+    reached = int(trials["reached"].sum())
+    print(f"{out}: {exp.runs} runs x {total_trials(exp)} trials, {reached}/{len(trials)} reached the goal, "
+          f"{n_steps} steps, {n_bytes / max(1, n_steps):.1f} bytes/step, "
+          f"{manifest['timing']['total_seconds']:.1f} s")
+    learn = [p for p in exp.phases if p.name == "learn"]
+    if learn:
+        print(format_table1(table1(trials, learn[0].trials), exp.runs, learn[0].trials))
+    return 0

@@ -1,0 +1,118 @@
+"""``manifest.json``: what a dataset is, how it was made, and what every file must contain.
+
+Everything in it except the ``timing`` field is a function of the command's inputs and the
+package versions, so two datasets made by the same command differ only in ``timing``.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import sys
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from teseo_bullet.errors import DatasetError
+from teseo_bullet.experiments.schema import SCHEMA_VERSION
+from teseo_bullet.experiments.writer import atomic_write
+
+MANIFEST = "manifest.json"
+COMPLETE = "complete"
+PARTIAL = "partial"
+
+
+def steps_path(run: int) -> str:
+    return f"steps/run-{run:03d}.parquet"
+
+
+def snapshot_path(run: int, trial: int) -> str:
+    return f"controller/run-{run:03d}/trial-{trial:02d}.npz"
+
+
+TRIALS_PATH = "trials.parquet"
+PROBE_PATH = "probe.parquet"
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of Python and the packages that shape the data (read without importing them)."""
+    out = {"python": platform.python_version()}
+    for dist in ("teseo-bullet", "numpy", "pyarrow", "pybullet", "pandas", "gymnasium"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+def run_seeds(seed: int, runs: int) -> list[np.random.SeedSequence]:
+    """Run r's seed sequence is ``SeedSequence(seed).spawn(runs)[r]``."""
+    return np.random.SeedSequence(seed).spawn(runs)
+
+
+def seed_record(ss: np.random.SeedSequence) -> dict[str, Any]:
+    return {"entropy": int(ss.entropy), "spawn_key": [int(k) for k in ss.spawn_key]}
+
+
+def new_manifest(
+    experiment: str,
+    config: dict[str, Any],
+    worlds: dict[str, dict[str, str]],
+    base_world: str,
+    seed: int,
+    runs: int,
+) -> dict[str, Any]:
+    """A manifest with every run "partial" (nothing written yet).
+
+    ``worlds`` maps each world name used to {"name", "source", "sha256", "text"}.
+    """
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "experiment": experiment,
+        "config": config,
+        "versions": package_versions(),
+        "world": dict(worlds[base_world]),
+        "worlds": worlds,
+        "seed": {"entropy": int(seed)},
+        "runs": [
+            {"run": r, "seed": seed_record(ss), "status": PARTIAL, "files": {}}
+            for r, ss in enumerate(run_seeds(seed, runs))
+        ],
+        "files": {},
+        "timing": {"runs": {}},
+    }
+
+
+def write_manifest(root: Path, manifest: dict[str, Any]) -> None:
+    text = json.dumps(manifest, indent=1, sort_keys=False, ensure_ascii=False) + "\n"
+    atomic_write(root / MANIFEST, text.encode("utf-8"))
+
+
+def load_manifest(path: str | Path) -> dict[str, Any]:
+    """The manifest of the dataset folder ``path`` (or of the manifest file itself)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / MANIFEST
+    if not p.is_file():
+        raise DatasetError(f"{p}: no manifest (is {p.parent} a teseo_bullet dataset?)")
+    try:
+        manifest = json.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"{p}: not valid JSON ({exc})") from None
+    if not isinstance(manifest, dict) or "schema_version" not in manifest:
+        raise DatasetError(f"{p}: not a teseo_bullet manifest (no schema_version)")
+    if manifest["schema_version"] != SCHEMA_VERSION:
+        raise DatasetError(
+            f"{p}: schema_version {manifest['schema_version']} but this teseo_bullet reads {SCHEMA_VERSION}"
+        )
+    return manifest
+
+
+def complete_runs(manifest: dict[str, Any]) -> list[int]:
+    return [r["run"] for r in manifest["runs"] if r["status"] == COMPLETE]
+
+
+def python_version() -> str:
+    return sys.version.split()[0]
