@@ -196,14 +196,21 @@ def _tighten(world: World, pts: np.ndarray, inflate: float, cell: float, sweeps:
                 moved = True
                 continue
             mid = 0.5 * (a + b)
-            for lam in (0.5, 0.2, 0.05):
-                cand = pts[i] + lam * (mid - pts[i])
-                if np.hypot(*(cand - pts[i])) < 1e-4:
-                    break
-                if _visible(world, a, cand, inflate, cell) and _visible(world, cand, b, inflate, cell):
-                    pts[i] = cand
-                    moved = True
-                    break
+            here = float(np.hypot(*(pts[i] - a)) + np.hypot(*(b - pts[i])))
+            # candidates: towards the neighbours' midpoint, or sliding along either segment
+            # (the latter frees a vertex stuck behind the corner it should hug)
+            for target in (mid, a, b):
+                for lam in (0.5, 0.2, 0.05):
+                    cand = pts[i] + lam * (target - pts[i])
+                    if float(np.hypot(*(cand - a)) + np.hypot(*(b - cand))) >= here - 1e-6:
+                        continue
+                    if _visible(world, a, cand, inflate, cell) and _visible(world, cand, b, inflate, cell):
+                        pts[i] = cand
+                        moved = True
+                        break
+                else:
+                    continue
+                break
             i += 1
         if not moved:
             break

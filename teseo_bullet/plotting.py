@@ -101,7 +101,8 @@ def plot_world(world: World, *, trajectories: Sequence[Trajectory | np.ndarray] 
     """
     xmin, ymin, xmax, ymax = world.bounds
     aspect = (ymax - ymin) / (xmax - xmin)
-    fig = Figure(figsize=(width_in, max(2.5, width_in * aspect + 1.0)), layout="constrained")
+    # the legend sits right of the axes and takes about 2 inches
+    fig = Figure(figsize=(width_in, max(2.5, (width_in - 2.2) * aspect + 1.0)), layout="constrained")
     ax = fig.add_subplot()
     draw_world(ax, world, show_goal=show_goal, show_start=show_start)
     if path is not None:

@@ -330,10 +330,15 @@ def _build(layers: list[_Layer], source: str) -> World:
 
     for layer in layers:
         raw, lab = layer.raw, layer.label
+        # name and description describe one file: a variant does not inherit its base's
         if "name" in raw:
-            name = _string(lab, "name", raw["name"])
+            checked = _string(lab, "name", raw["name"])
+            if layer is top:
+                name = checked
         if "description" in raw:
-            description = _string(lab, "description", raw["description"], allow_empty=True)
+            checked = _string(lab, "description", raw["description"], allow_empty=True)
+            if layer is top:
+                description = checked
         if "bounds" in raw:
             bounds = _rect(lab, "bounds", raw["bounds"])
             where["bounds"] = lab

@@ -1,0 +1,84 @@
+"""``teseo-bullet world``: check a world file, print a summary, draw its map, export it as GLB."""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+from pathlib import Path
+
+from teseo_bullet.errors import TeseoError
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
+    parser.add_argument("world", nargs="?", default="office", metavar="NAME_OR_PATH",
+                        help="a built-in world name or a .toml world file (default: office)")
+    parser.add_argument("--map", metavar="PNG", type=Path, help="write a top-down map with the shortest path")
+    parser.add_argument("--glb", metavar="FILE", type=Path, help="write the world as a binary glTF (GLB) scene")
+    parser.add_argument("--list", action="store_true", help="list the built-in worlds and exit")
+    parser.add_argument("--toml", metavar="FILE", type=Path,
+                        help="write the flattened, self-contained world file (what a dataset stores)")
+    parser.add_argument("--robot-radius", type=float, default=None, metavar="M",
+                        help="robot radius for the shortest path (default 0.23 m)")
+    parser.add_argument("--cell", type=float, default=0.05, metavar="M", help="planner grid step (default 0.05 m)")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Validate the world, print its summary and write the requested files."""
+    import math
+
+    from teseo_bullet._resources import builtin_worlds
+    from teseo_bullet.planning import NoPathError, shortest_path
+    from teseo_bullet.world import ROBOT_RADIUS, load_world
+
+    if args.list:
+        for name in builtin_worlds():
+            w = load_world(name)
+            print(f"{name:14s} {w.description}")
+        return 0
+    radius = ROBOT_RADIUS if args.robot_radius is None else args.robot_radius
+    if not (math.isfinite(radius) and radius >= 0):
+        raise TeseoError(f"--robot-radius: expected a non-negative number of metres, got {args.robot_radius}")
+    if not (math.isfinite(args.cell) and args.cell > 0):
+        raise TeseoError(f"--cell: expected a positive number of metres, got {args.cell}")
+    world = load_world(args.world)
+    kinds = Counter(ob.kind for ob in world.obstacles)
+    x, y, heading = world.start
+    print(f"world      {world.name}  ({world.source})")
+    if world.description:
+        print(f"           {world.description}")
+    print(f"sha256     {world.sha256}")
+    print(f"bounds     x∈[{world.bounds[0]:g}, {world.bounds[2]:g}] y∈[{world.bounds[1]:g}, {world.bounds[3]:g}] m")
+    print(f"obstacles  {len(world.obstacles)}: " + ", ".join(f"{n} {k}" for k, n in sorted(kinds.items())))
+    print(f"start      x={x:g} y={y:g} heading={math.degrees(heading):g}°")
+    print(f"goal       x={world.goal[0]:g} y={world.goal[1]:g} radius={world.goal_radius:g} m")
+    if world.regions:
+        print("regions    " + ", ".join(f"{k} {list(v)}" for k, v in world.regions.items()))
+    path = None
+    try:
+        plan = shortest_path(world, world.start[:2], world.goal, robot_radius=radius, cell=args.cell)
+        path = plan.points
+        print(f"shortest   {plan.length:.2f} m for a robot of radius {radius:g} m "
+              f"(straight line {math.dist(world.start[:2], world.goal):.2f} m)")
+    except NoPathError as exc:
+        print(f"shortest   none: {exc}")
+    if args.map is not None:
+        from teseo_bullet.plotting import plot_world
+
+        title = f"{world.name}" + (f" — shortest path {plan.length:.2f} m" if path is not None else "")
+        fig = plot_world(world, path=path, title=title)
+        _write(args.map, lambda p: fig.savefig(p, dpi=120))
+        print(f"map        {args.map}")
+    if args.glb is not None:
+        _write(args.glb, world.export_glb)
+        print(f"glb        {args.glb}")
+    if args.toml is not None:
+        _write(args.toml, lambda p: Path(p).write_text(world.to_toml(), encoding="utf-8"))
+        print(f"toml       {args.toml}")
+    return 0
+
+
+def _write(path: Path, writer) -> None:  # noqa: ANN001 - a callable taking the path
+    if not path.parent.exists():
+        raise TeseoError(f"{path}: the folder {path.parent} does not exist")
+    writer(path)
