@@ -51,6 +51,8 @@ class ExperimentConfig:
     phases: the trials of every run, in order; the learner keeps learning across them all.
     max_steps: decision steps after which a trial is truncated (ours, SPEC §1: 300).
     probe_spacing: grid step of the probe locations for generalisation maps (ours: 0.25 m).
+    probe_clearance: a probe location is kept when the nearest obstacle is at least this far
+        from its centre (ours: 0.25 m, the robot's 0.225 m radius plus a margin).
     """
 
     name: str
@@ -59,6 +61,7 @@ class ExperimentConfig:
     phases: tuple[PhaseConfig, ...]
     max_steps: int = MAX_EPISODE_STEPS
     probe_spacing: float = 0.25
+    probe_clearance: float = 0.25
 
     def __post_init__(self) -> None:
         if not isinstance(self.runs, int) or self.runs <= 0:
@@ -71,6 +74,8 @@ class ExperimentConfig:
             raise ConfigError(f"experiment max_steps must be a positive integer, got {self.max_steps!r}")
         if not (math.isfinite(self.probe_spacing) and self.probe_spacing > 0):
             raise ConfigError(f"experiment probe_spacing must be > 0 m, got {self.probe_spacing!r}")
+        if not (math.isfinite(self.probe_clearance) and self.probe_clearance >= 0):
+            raise ConfigError(f"experiment probe_clearance must be >= 0 m, got {self.probe_clearance!r}")
         if len({p.name for p in self.phases}) != len(self.phases):
             raise ConfigError(f"experiment {self.name!r}: phase names must be distinct")
         if total_trials(self) > 99:

@@ -52,9 +52,26 @@ def probe_goals(world_texts: dict[str, dict[str, str]], phase_worlds: list[str])
     return out
 
 
+def sense_situations(world: Any, points: np.ndarray, bearing: np.ndarray, env_config: Any) -> np.ndarray:
+    """(N, 40) noiseless situations at ``points``, robot and turret facing ``bearing`` (rad)."""
+    from teseo_bullet.sim import Pose, Simulation
+    from teseo_bullet.task.situation import situation
+
+    sim = Simulation(world, env_config.sim)
+    try:
+        out = np.empty((len(points), 40), np.float32)
+        for i, ((x, y), b) in enumerate(zip(points, bearing)):
+            sim.reset(Pose(float(x), float(y), float(b)), float(b))
+            r = sim.sense(None)
+            d = math.hypot(world.goal[0] - x, world.goal[1] - y)
+            out[i] = situation(r.ir, r.sonar, d, env_config.situation)
+        return out
+    finally:
+        sim.close()
+
+
 def compute_probe(tree: Any, world_texts: dict[str, dict[str, str]]) -> ProbeResult:
     """Sense the probe grid for every goal of the experiment; return probe.parquet's bytes."""
-    from teseo_bullet.envs.office import probe_situations
     from teseo_bullet.world import load_world_text
 
     exp = tree.experiment
@@ -63,9 +80,9 @@ def compute_probe(tree: Any, world_texts: dict[str, dict[str, str]]) -> ProbeRes
     for goal_id, (key, goal) in enumerate(probe_goals(world_texts, list(dict.fromkeys(phase_worlds)))):
         world = load_world_text(world_texts[key]["text"], world_texts[key]["name"])
         points = grid_points(world.region(PROBE_REGION), exp.probe_spacing)
-        xs, free = probe_situations(world, points, tree.env)
-        pts = points[free]
+        pts = points[world.signed_distance(points) >= exp.probe_clearance]
         bearing = np.arctan2(goal[1] - pts[:, 1], goal[0] - pts[:, 0])
+        xs = sense_situations(world, pts, bearing, tree.env)
         cols: dict[str, Any] = {
             "goal_id": pa.array(np.full(len(pts), goal_id, np.int8)),
             "x": pa.array(pts[:, 0].astype(np.float32)),

@@ -86,10 +86,11 @@ def normalise_zip(data: bytes) -> bytes:
     """The same zip archive with fixed timestamps, so equal contents give equal bytes."""
     src = zipfile.ZipFile(io.BytesIO(data))
     out = io.BytesIO()
-    with zipfile.ZipFile(out, "w") as dst:
+    # deflate: np.load reads it as it reads savez_compressed output
+    with zipfile.ZipFile(out, "w", compression=zipfile.ZIP_DEFLATED) as dst:
         for info in src.infolist():
             clean = zipfile.ZipInfo(info.filename, date_time=_ZIP_EPOCH)
-            clean.compress_type = info.compress_type
+            clean.compress_type = zipfile.ZIP_DEFLATED
             clean.external_attr = 0o644 << 16
             dst.writestr(clean, src.read(info.filename))
     return out.getvalue()

@@ -1,0 +1,268 @@
+"""End-to-end: the runner with the real env and learner, the loader, validate, determinism, resume."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from teseo_bullet.experiments.config import TeseoConfig, experiment_config
+from teseo_bullet.experiments.dataset import Dataset, load_steps, load_trials
+from teseo_bullet.experiments.runner import compute_run, world_entries
+from teseo_bullet.experiments.schema import PROBE_SCHEMA, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+
+from .conftest import SMALL_ARGS, SMALL_MAX_STEPS, SMALL_RUNS, SMALL_TRIALS, dataset_files, manifest_without_timing, run_cli
+
+
+def _small_tree() -> TeseoConfig:
+    return TeseoConfig(experiment=experiment_config("paper", runs=SMALL_RUNS, trials=SMALL_TRIALS, seed=7,
+                                                    max_steps=SMALL_MAX_STEPS))
+
+
+def test_loader_frames_equal_what_the_runner_produced(small_dataset):
+    tree = _small_tree()
+    result = compute_run(tree, 1, world_entries(tree))
+    # the worker's bytes are the file's bytes
+    assert (small_dataset / "steps" / "run-001.parquet").read_bytes() == result.steps
+    expected = pq.read_table(io.BytesIO(result.steps)).to_pandas()
+    ds = Dataset(small_dataset)
+    got = ds.steps(runs=[1])
+    pd.testing.assert_frame_equal(got, expected)
+    assert list(got.columns) == STEPS_SCHEMA.names
+    assert got["run"].dtype == np.int16 and (got["run"] == 1).all()
+    expected_trials = pq.read_table(io.BytesIO(result.trials)).to_pandas()
+    pd.testing.assert_frame_equal(ds.trials(runs=[1]), expected_trials)
+    # the snapshot files are the worker's snapshots and load without the simulator
+    for trial, snap in enumerate(result.snapshots, start=1):
+        assert ds.snapshot_path(1, trial).read_bytes() == snap
+    c = ds.controller(1, SMALL_TRIALS)
+    assert c.n_exemplars == int(expected_trials["n_exemplars"].iloc[-1])
+    assert c.n_modules == int(expected_trials["n_modules"].iloc[-1])
+
+
+def test_dataset_contents_are_consistent(small_dataset):
+    ds = Dataset(small_dataset)
+    assert ds.runs == list(range(SMALL_RUNS))
+    steps = ds.steps()
+    trials = ds.trials()
+    assert list(trials.columns) == TRIALS_SCHEMA.names
+    assert len(trials) == SMALL_RUNS * SMALL_TRIALS
+    counts = steps.groupby(["run", "trial"]).size()
+    np.testing.assert_array_equal(counts.to_numpy(), trials.set_index(["run", "trial"])["steps"].to_numpy())
+    # total reinforcement is the sum of the step rewards (float32 in steps, float64 in trials)
+    sums = steps.groupby(["run", "trial"])["reward"].sum().to_numpy(dtype=float)
+    np.testing.assert_allclose(sums, trials["total_reinforcement"].to_numpy(), rtol=0, atol=1e-4)
+    # every trial ends on exactly one terminated or truncated row, its last
+    last = steps.groupby(["run", "trial"]).tail(1)
+    assert (last["terminated"] | last["truncated"]).all()
+    assert int((steps["terminated"] | steps["truncated"]).sum()) == len(trials)
+    assert (trials["steps"] <= SMALL_MAX_STEPS).all()
+    assert ((trials["reached"]) == ~trials["truncated"]).all()
+    # reflex rows: module -1 and a behaviour name; network rows: a module and no name
+    reflex = steps["source"] == "reflex"
+    assert (steps.loc[reflex, "module"] == -1).all() and steps.loc[reflex, "reflex"].notna().all()
+    assert (steps.loc[~reflex, "module"] >= 0).all() and steps.loc[~reflex, "reflex"].isna().all()
+    np.testing.assert_allclose(trials["reflex_share"], reflex.groupby([steps["run"], steps["trial"]]).mean().to_numpy(), atol=1e-6)
+    # the situation is in [0, 1] and the first decision of a trial is at t = 0, from the start
+    x = steps[SITUATION_COLUMNS].to_numpy()
+    assert x.min() >= 0 and x.max() <= 1
+    first = steps[steps["step"] == 0]
+    assert (first["t"] == 0).all()
+    world = ds.world()
+    np.testing.assert_allclose(first[["x", "y"]].to_numpy(), np.tile(world.start[:2], (len(first), 1)), atol=1e-5)
+    # min_clearance is the minimum of min_range
+    np.testing.assert_allclose(trials["min_clearance"], steps.groupby(["run", "trial"])["min_range"].min().to_numpy())
+    # manifest: seeds from SeedSequence(7).spawn(3)
+    m = ds.manifest
+    assert [r["seed"] for r in m["runs"]] == [{"entropy": 7, "spawn_key": [r]} for r in range(SMALL_RUNS)]
+    assert m["config"]["experiment"]["phases"] == [{"name": "learn", "trials": SMALL_TRIALS, "world": "office"}]
+    assert m["world"]["name"] == "office" and len(m["world"]["sha256"]) == 64
+
+
+def test_loader_filters(small_dataset):
+    ds = Dataset(small_dataset)
+    full = ds.steps()
+    sub = ds.steps(runs=[2, 0], trials=[2], columns=["run", "trial", "step", "action_deg"])
+    want = full[(full["run"].isin([0, 2])) & (full["trial"] == 2)][["run", "trial", "step", "action_deg"]]
+    pd.testing.assert_frame_equal(sub.reset_index(drop=True), want.reset_index(drop=True))
+    pd.testing.assert_frame_equal(load_steps(small_dataset, runs=1), ds.steps(runs=[1]))
+    pd.testing.assert_frame_equal(load_trials(small_dataset, runs=[0]), ds.trials()[lambda t: t.run == 0].reset_index(drop=True))
+    # plain pandas and pyarrow read the folder as is: integer run, no Hive partitions
+    allsteps = pd.read_parquet(small_dataset / "steps")
+    assert allsteps["run"].dtype == np.int16 and len(allsteps) == len(full)
+    # one row group per trial
+    f = pq.ParquetFile(small_dataset / "steps" / "run-000.parquet")
+    assert f.metadata.num_row_groups == SMALL_TRIALS
+
+
+def test_probe_grid(small_dataset):
+    probe = Dataset(small_dataset).probe()
+    assert list(probe.columns) == PROBE_SCHEMA.names
+    world = Dataset(small_dataset).world()
+    xmin, ymin, xmax, ymax = world.region("probe")
+    assert len(probe) > 20
+    assert (probe["goal_id"] == 0).all()
+    assert probe["x"].between(xmin, xmax).all() and probe["y"].between(ymin, ymax).all()
+    # grid cell centres at 0.25 m
+    np.testing.assert_allclose(((probe["x"] - xmin) / 0.25 - 0.5) % 1, 0, atol=1e-4)
+    bearing = np.arctan2(world.goal[1] - probe["y"], world.goal[0] - probe["x"])
+    np.testing.assert_allclose(probe["goal_bearing"], bearing, atol=1e-5)
+    x = probe[SITUATION_COLUMNS].to_numpy()
+    assert x.min() >= 0 and x.max() <= 1
+
+
+def test_validate_passes_and_catches_damage(small_copy, capsys):
+    assert run_cli("validate", str(small_copy)) == 0
+    out = capsys.readouterr().out
+    assert "valid" in out and f"{SMALL_RUNS} runs" in out and len(out.strip().splitlines()) == 1
+    steps = small_copy / "steps" / "run-001.parquet"
+    data = steps.read_bytes()
+    steps.write_bytes(data[:-100])  # truncated
+    assert run_cli("validate", str(small_copy)) == 1
+    assert "run-001.parquet" in capsys.readouterr().err
+    edited = bytearray(data)
+    edited[len(data) // 2] ^= 0xFF  # one flipped byte, same size
+    steps.write_bytes(bytes(edited))
+    assert run_cli("validate", str(small_copy)) == 1
+    assert "sha256" in capsys.readouterr().err
+    steps.write_bytes(data)
+    assert run_cli("validate", str(small_copy)) == 0
+    capsys.readouterr()
+    (small_copy / "controller" / "run-000" / "trial-01.npz").unlink()
+    assert run_cli("validate", str(small_copy)) == 1
+    assert "trial-01.npz: missing" in capsys.readouterr().err
+
+
+def test_validate_catches_manifest_lies(small_copy, capsys):
+    m = json.loads((small_copy / "manifest.json").read_text())
+    m["runs"][0]["files"]["steps/run-000.parquet"]["rows"] += 1
+    (small_copy / "manifest.json").write_text(json.dumps(m))
+    assert run_cli("validate", str(small_copy)) == 1
+    assert "rows" in capsys.readouterr().err
+    m["runs"][0]["files"]["steps/run-000.parquet"]["rows"] -= 1
+    m["runs"][2]["status"] = "partial"
+    (small_copy / "manifest.json").write_text(json.dumps(m))
+    assert run_cli("validate", str(small_copy)) == 1
+    assert "not complete" in capsys.readouterr().err
+
+
+def test_same_seed_same_bytes_and_two_workers(small_dataset, tmp_path):
+    out = tmp_path / "w2"
+    assert run_cli("run", *SMALL_ARGS, "--workers", "2", "--out", str(out)) == 0
+    assert dataset_files(out) == dataset_files(small_dataset)
+    assert manifest_without_timing(out) == manifest_without_timing(small_dataset)
+    # a different seed gives different data
+    other = tmp_path / "seed8"
+    args = [a if a != "7" else "8" for a in SMALL_ARGS]
+    assert run_cli("run", *args, "--workers", "1", "--runs", "1", "--out", str(other)) == 0
+    assert dataset_files(other)["steps/run-000.parquet"] != dataset_files(small_dataset)["steps/run-000.parquet"]
+
+
+def test_ray_backend_same_bytes(small_dataset, tmp_path):
+    import ray
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        out = tmp_path / "ray"
+        assert run_cli("run", *SMALL_ARGS, "--backend", "ray", "--out", str(out)) == 0
+    finally:
+        ray.shutdown()
+    assert dataset_files(out) == dataset_files(small_dataset)
+    assert manifest_without_timing(out) == manifest_without_timing(small_dataset)
+
+
+def _complete_runs(out: Path) -> int:
+    try:
+        m = json.loads((out / "manifest.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return 0
+    return sum(r["status"] == "complete" for r in m["runs"])
+
+
+def test_sigkill_then_resume_gives_the_same_dataset(small_dataset, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "teseo_bullet.cli", "run", *SMALL_ARGS, "--workers", "1", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while _complete_runs(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = _complete_runs(out)
+    assert 1 <= done < SMALL_RUNS, f"kill landed after {done} complete runs"
+    assert run_cli("validate", str(out)) == 1  # incomplete
+    # without --resume the folder is refused
+    assert run_cli("run", *SMALL_ARGS, "--workers", "1", "--out", str(out)) == 2
+    assert run_cli("run", *SMALL_ARGS, "--workers", "1", "--out", str(out), "--resume") == 0
+    assert dataset_files(out) == dataset_files(small_dataset)
+    assert manifest_without_timing(out) == manifest_without_timing(small_dataset)
+    # a complete run whose file was lost is redone on resume
+    (out / "controller" / "run-002" / "trial-02.npz").unlink()
+    (out / "steps" / "run-002.parquet").write_bytes(b"garbage")
+    assert run_cli("run", *SMALL_ARGS, "--workers", "1", "--out", str(out), "--resume") == 0
+    assert dataset_files(out) == dataset_files(small_dataset)
+    assert run_cli("validate", str(out)) == 0
+
+
+def _assert_refused(capsys, out: Path, *argv: str, match: str) -> None:
+    before = sorted(p.name for p in out.parent.iterdir()) if out.parent.exists() else []
+    code = run_cli(*argv)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0], err
+    after = sorted(p.name for p in out.parent.iterdir()) if out.parent.exists() else []
+    assert after == before
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["run", "papr"], "did you mean 'paper'"),
+        (["run", "--runs", "0"], "--runs"),
+        (["run", "--runs", "-3"], "--runs"),
+        (["run", "--trials", "0"], "--trials"),
+        (["run", "--workers", "0"], "--workers"),
+        (["run", "--backend", "slurm"], "--backend"),
+        (["run", "--world", "offfice"], "did you mean"),
+        (["run", "--world", "/nonexistent/world.toml"], "no such world file"),
+        (["run", "--resume", "--overwrite"], "not allowed with"),
+    ],
+)
+def test_bad_inputs_make_no_files(argv, match, tmp_path, capsys):
+    out = tmp_path / "ds"
+    _assert_refused(capsys, out, *argv, "--out", str(out), match=match)
+    assert not out.exists()
+
+
+def test_bad_world_file_makes_no_files(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\nbounds = [0, 0, 1]\n')
+    out = tmp_path / "ds"
+    _assert_refused(capsys, out, "run", "--world", str(bad), "--out", str(out), match="bad.toml")
+    assert not out.exists()
+
+
+def test_occupied_out_and_mismatched_resume(small_copy, tmp_path, capsys):
+    before = dataset_files(small_copy)
+    _assert_refused(capsys, small_copy, "run", *SMALL_ARGS, "--out", str(small_copy), match="--resume")
+    _assert_refused(capsys, small_copy, "run", *SMALL_ARGS, "--runs", "4", "--resume", "--out", str(small_copy),
+                    match="config.experiment.runs")
+    _assert_refused(capsys, small_copy, "run", "obstacle", "--resume", "--out", str(small_copy), match="experiment")
+    assert dataset_files(small_copy) == before
+    # a non-empty folder that is not a dataset is never overwritten
+    other = tmp_path / "notes"
+    other.mkdir()
+    (other / "keep.txt").write_text("mine")
+    _assert_refused(capsys, other, "run", "--overwrite", "--out", str(other), match="not a dataset")
+    assert (other / "keep.txt").read_text() == "mine"
