@@ -390,7 +390,7 @@ def _build(layers: list[_Layer], source: str) -> World:
         fp = ob.footprint()
         if (fp[:, 0].min() < xmin - _TOL or fp[:, 0].max() > xmax + _TOL
                 or fp[:, 1].min() < ymin - _TOL or fp[:, 1].max() > ymax + _TOL):
-            raise WorldError(f"{lab}: obstacle[{i}] {ob.name!r}: footprint x∈[{fp[:, 0].min():.3g}, "
+            raise WorldError(f"{lab}: obstacle[{i}] \"{ob.name}\": footprint x∈[{fp[:, 0].min():.3g}, "
                              f"{fp[:, 0].max():.3g}], y∈[{fp[:, 1].min():.3g}, {fp[:, 1].max():.3g}] "
                              f"is outside the bounds {list(bounds)} (set in {where['bounds']})")
     for rname, rect in regions.items():
@@ -422,8 +422,8 @@ def _obstacle(lab: str, i: int, raw: Any) -> Obstacle:
     if not isinstance(raw, dict):
         raise WorldError(f"{lab}: obstacle[{i}]: expected a table, got {raw!r}")
     where = f"obstacle[{i}]"
-    if isinstance(raw.get("name"), str):
-        where += f" {raw['name']!r}"
+    if isinstance(raw.get("name"), str) and raw["name"]:
+        where += f' "{raw["name"]}"'
     _check_keys(lab, where, raw, _OBSTACLE_KEYS)
     for key in ("name", "kind", "center"):
         if key not in raw:
