@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from teseo_bullet.analysis.transforms import CURVE_METRICS, METRIC_LABELS, PAPER_TABLE1
 
@@ -39,10 +40,7 @@ def _map_axes(ax: Axes, world: Any | None, title: str | None = None) -> None:
     if world is not None:
         from teseo_bullet.plotting import draw_world
 
-        draw_world(ax, world)
-        xmin, ymin, xmax, ymax = world.bounds
-        ax.set_xlim(xmin, xmax)
-        ax.set_ylim(ymin, ymax)
+        draw_world(ax, world)  # also sets the limits to the world's bounds
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -132,6 +130,7 @@ def plot_learning_curves(
             ax.axhline(pm, color=PAPER_COLOUR, lw=0.8, ls=":")
         ax.set_xlabel("trial")
         ax.set_ylabel(METRIC_LABELS.get(metric, metric))
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
     for ax in axes[len(metrics) :]:
@@ -193,6 +192,7 @@ def plot_per_trial(summary: pd.DataFrame, *, ylabel: str, title: str | None = No
     ax.plot(trial, mean, "-o", ms=3, color=REFLEX_COLOUR, lw=2, label="mean over runs")
     ax.set_xlabel("trial")
     ax.set_ylabel(ylabel)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if ylim:
         ax.set_ylim(*ylim)
     if title:
@@ -222,6 +222,7 @@ def plot_phase_curves(summary: pd.DataFrame, metrics: Sequence[str] = ("total_re
             ax.fill_between(trial, mean - std, mean + std, color=colour, alpha=0.2, lw=0)
             ax.plot(trial, mean, "-o", ms=3, color=colour, label=phase)
         ax.set_xlabel("trial (in the run)")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_ylabel(METRIC_LABELS.get(metric, metric))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from teseo_bullet.experiments.schema import PROBE_SCHEMA, SCHEMA_VERSION, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+from teseo_bullet.planning import free_mask
 from teseo_bullet.world import load_world
 
 PAPER_PHASES: tuple[tuple[str, int], ...] = (("learn", 3),)
@@ -29,6 +30,24 @@ GOAL_CHANGE_PHASES: tuple[tuple[str, int], ...] = (("learn", 3), ("goal2", 2), (
 
 def _table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
     return pa.Table.from_pandas(df[[f.name for f in schema]], schema=schema, preserve_index=False)
+
+
+def synthetic_controller(probe_x: np.ndarray, trial: int, rng: np.random.Generator) -> Any:
+    """A hand-built controller with ``trial + 1`` modules whose exemplars sit on probe situations."""
+    from teseo_bullet.learner import Controller
+
+    n_modules = trial + 1
+    n_ex = min(len(probe_x), 4 * n_modules)
+    idx = rng.choice(len(probe_x), size=n_ex, replace=False)
+    return Controller.from_arrays(
+        centres=probe_x[idx],
+        exemplar_module=np.arange(n_ex, dtype=np.int64) % n_modules,
+        weights=rng.normal(0.0, 10.0, n_ex),
+        b=np.full(n_modules, -5.0),
+        d=np.full(n_modules, 0.4),
+        c=np.zeros(n_modules, dtype=np.int64),
+        pa_deg=22.5 * rng.integers(-7, 9, n_modules),
+    )
 
 
 def _world_entry(name: str) -> dict[str, str]:
@@ -45,18 +64,41 @@ def write_synthetic_dataset(
     phase_worlds: dict[str, str] | None = None,
     seed: int = 0,
     probe_spacing: float = 0.5,
-    snapshot: Callable[[int, int, Path], None] | None = None,
+    snapshots: bool = True,
 ) -> Path:
     """Write a dataset with ``runs`` runs of ``phases`` (name, trials) into ``root``; return ``root``.
 
-    ``phase_worlds`` names the world of a phase (default: ``world``). ``snapshot(run, trial, path)``,
-    when given, writes the controller snapshot of each trial (e.g. ``Controller.save``).
+    ``phase_worlds`` names the world of a phase (default: ``world``). With ``snapshots`` each
+    trial gets a controller snapshot (``Controller.from_arrays(...).save``) whose exemplars sit
+    on probe situations, so the maps have territories to show.
     """
     root.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     base = load_world(world)
     phase_worlds = phase_worlds or {}
     names = list(dict.fromkeys([world, *phase_worlds.values()]))
+    # The probe grid: free grid points of the world's probe region, random situations.
+    xmin, ymin, xmax, ymax = base.region("probe")
+    gx, gy = np.meshgrid(np.arange(xmin + 0.25, xmax, probe_spacing), np.arange(ymin + 0.25, ymax, probe_spacing))
+    free = free_mask(base, gx[0], gy[:, 0], reachable=True)
+    pts = np.column_stack([gx[free], gy[free]])
+    goals = [(0, base.goal)] + ([(1, (base.goal[0] - 3.0, base.goal[1]))] if any(p == "goal2" for p, _ in phases) else [])
+    # Situations vary smoothly over the floor, so exemplars placed on probe situations win
+    # over contiguous patches (plausible territories) rather than isolated points.
+    freq = rng.uniform(-0.3, 0.3, (2, 40))
+    shift = rng.uniform(0, 2 * math.pi, 40)
+    probe_rows = []
+    for goal_id, goal in goals:
+        for x, y in pts:
+            row = {"goal_id": goal_id, "x": x, "y": y, "goal_x": goal[0], "goal_y": goal[1],
+                   "goal_bearing": math.atan2(goal[1] - y, goal[0] - x)}
+            situation = 0.5 + 0.5 * np.sin(x * freq[0] + y * freq[1] + shift + goal_id)
+            row.update({c: v for c, v in zip(SITUATION_COLUMNS, situation, strict=True)})
+            probe_rows.append(row)
+    probe = pd.DataFrame(probe_rows)
+    pq.write_table(_table(probe, PROBE_SCHEMA), root / "probe.parquet")
+    probe_x = probe.loc[:, list(SITUATION_COLUMNS)].to_numpy(np.float32).astype(np.float64)
+
     (root / "steps").mkdir(exist_ok=True)
     trial_rows: list[dict[str, Any]] = []
     for run in range(runs):
@@ -108,27 +150,11 @@ def write_synthetic_dataset(
                         "n_exemplars": int(n_ex[-1]), "n_modules": int((n_ex[-1] + 1) // 2), "sim_seconds": 1.2 * n_steps,
                     }
                 )
-                if snapshot is not None:
+                if snapshots:
                     path = root / "controller" / f"run-{run:03d}" / f"trial-{trial:02d}.npz"
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                    snapshot(run, trial, path)
+                    synthetic_controller(probe_x, trial, rng).save(path)
         pq.write_table(_table(pd.DataFrame(step_rows), STEPS_SCHEMA), root / "steps" / f"run-{run:03d}.parquet")
     pq.write_table(_table(pd.DataFrame(trial_rows), TRIALS_SCHEMA), root / "trials.parquet")
-
-    # The probe grid: free grid points of the world's probe region, random situations.
-    xmin, ymin, xmax, ymax = base.region("probe")
-    gx, gy = np.meshgrid(np.arange(xmin + 0.25, xmax, probe_spacing), np.arange(ymin + 0.25, ymax, probe_spacing))
-    pts = np.column_stack([gx.ravel(), gy.ravel()])
-    pts = pts[base.signed_distance(pts) > 0.25]
-    goals = [(0, base.goal)] + ([(1, (base.goal[0] - 3.0, base.goal[1]))] if any(p == "goal2" for p, _ in phases) else [])
-    probe_rows = []
-    for goal_id, goal in goals:
-        for x, y in pts:
-            row = {"goal_id": goal_id, "x": x, "y": y, "goal_x": goal[0], "goal_y": goal[1],
-                   "goal_bearing": math.atan2(goal[1] - y, goal[0] - x)}
-            row.update({c: v for c, v in zip(SITUATION_COLUMNS, rng.uniform(size=40), strict=True)})
-            probe_rows.append(row)
-    pq.write_table(_table(pd.DataFrame(probe_rows), PROBE_SCHEMA), root / "probe.parquet")
 
     worlds = {name: _world_entry(name) for name in names}
     manifest = {

@@ -1,0 +1,130 @@
+"""The report builds every figure from a tiny dataset made in the test; bad input is one line, exit 2."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from teseo_bullet.analysis.report import build_report
+from tests.analysis.synthetic import GOAL_CHANGE_PHASES, OBSTACLE_PHASES, write_synthetic_dataset
+
+PAPER_FIGURES = {"trajectories", "learning_curves", "reflex_share", "situation_action_map", "module_territories"}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _check_figures(report, expected: set[str]) -> None:
+    assert set(report.figures) == expected
+    md = report.markdown.read_text(encoding="utf-8")
+    html = report.html.read_text(encoding="utf-8")
+    for name, path in report.figures.items():
+        data = path.read_bytes()
+        assert data.startswith(PNG_MAGIC) and len(data) > 5000, name
+        assert f"]({path.name})" in md, name
+    # the html is self-contained: one inline image per figure, no file reference
+    assert html.count('src="data:image/png;base64,') == len(expected)
+    assert ".png" not in html
+
+
+@pytest.fixture(scope="module")
+def paper_dataset(tmp_path_factory) -> Path:
+    return write_synthetic_dataset(tmp_path_factory.mktemp("paper") / "ds", runs=2)
+
+
+def test_report_builds_every_figure_and_table1(paper_dataset, tmp_path):
+    report = build_report(paper_dataset, tmp_path / "out")
+    _check_figures(report, PAPER_FIGURES)
+    assert report.notes == []
+    md = report.markdown.read_text(encoding="utf-8")
+    assert "| Total reinforcement | " in md and "-6.52 (0.2108)" in md and "Path efficiency" in md
+    table = report.table1.set_index("metric")
+    assert table.loc["steps", "n_runs"] == 2
+    # path efficiency: each run's last path over the office's shortest path, averaged over runs
+    from teseo_bullet.analysis.load import open_dataset
+    from teseo_bullet.planning import shortest_path
+
+    ds = open_dataset(paper_dataset)
+    world = ds.world()
+    shortest = shortest_path(world, world.start[:2], world.goal, robot_radius=0.23).length
+    last = ds.trials().query("trial == 3")
+    assert table.loc["path_efficiency", "mean"] == pytest.approx((last["path_length"] / shortest).mean(), rel=1e-6)
+    assert (tmp_path / "out" / "table1.csv").is_file()
+
+
+def test_report_defaults_to_dataset_report_and_is_byte_identical_on_rerun(paper_dataset, tmp_path):
+    first = build_report(paper_dataset)
+    assert first.out == paper_dataset / "report"
+    again = build_report(paper_dataset, tmp_path / "again")
+    for name, path in first.figures.items():
+        assert path.read_bytes() == again.figures[name].read_bytes(), name
+    assert first.markdown.read_text() == again.markdown.read_text()
+
+
+def test_report_of_the_obstacle_and_goal_change_experiments(tmp_path):
+    ob = write_synthetic_dataset(tmp_path / "ob", runs=1, phases=OBSTACLE_PHASES, phase_worlds={"obstacle": "office-box"})
+    report = build_report(ob)
+    _check_figures(report, PAPER_FIGURES | {"obstacle", "obstacle_curves"})
+    gc = write_synthetic_dataset(tmp_path / "gc", runs=2, phases=GOAL_CHANGE_PHASES, snapshots=False)
+    report = build_report(gc, run=1)
+    _check_figures(report, {"trajectories", "learning_curves", "reflex_share", "goal_change"})
+    assert any("snapshots" in n for n in report.notes)
+    assert "## Left out" in report.markdown.read_text()
+
+
+def test_building_maps_and_the_report_never_imports_pybullet(tmp_path):
+    code = f"""
+import sys
+from pathlib import Path
+import matplotlib
+matplotlib.use("Agg")
+from tests.analysis.synthetic import write_synthetic_dataset
+from teseo_bullet.analysis import maps, plots, transforms
+from teseo_bullet.analysis.load import open_dataset
+from teseo_bullet.analysis.report import build_report
+ds_path = write_synthetic_dataset(Path({str(tmp_path)!r}) / "ds", runs=1)
+ds = open_dataset(ds_path)
+sa = maps.situation_action_map(ds.controller(0, 3), ds.probe())
+plots.plot_situation_action_map(sa)
+build_report(ds_path)
+print("pybullet" in sys.modules, "teseo_bullet.sim.simulation" in sys.modules)
+"""
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "False"]
+
+
+def _cli(*argv: str) -> subprocess.CompletedProcess:
+    root = Path(__file__).resolve().parents[2]
+    return subprocess.run([sys.executable, "-m", "teseo_bullet.cli", "report", *argv], cwd=root,
+                          capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("kind", ["missing", "empty folder", "file", "bad manifest"])
+def test_report_cli_refuses_what_is_not_a_dataset_in_one_line(tmp_path, kind):
+    target = tmp_path / "thing"
+    if kind == "empty folder":
+        target.mkdir()
+    elif kind == "file":
+        target.write_text("hello")
+    elif kind == "bad manifest":
+        target.mkdir()
+        (target / "manifest.json").write_text("{not json")
+    out = _cli(str(target))
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    assert lines[0].startswith("teseo-bullet report: error: ") and str(target) in lines[0]
+    assert out.stdout == ""
+
+
+def test_report_cli_writes_the_report(paper_dataset, tmp_path):
+    out = _cli(str(paper_dataset), "--out", str(tmp_path / "r"), "--run", "1")
+    assert out.returncode == 0, out.stderr
+    assert re.search(r"wrote .*report\.md and .*report\.html \(5 figures\)", out.stdout)
+    assert (tmp_path / "r" / "situation_action_map.png").is_file()
+    bad = _cli(str(paper_dataset), "--out", str(tmp_path / "r2"), "--run", "7")
+    assert bad.returncode == 2 and "--run" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
