@@ -6,17 +6,24 @@ relative to the goal direction, in [−180°, 180°). They are pure functions of
 and the odometric goal distance, plus the small memory that boundary tracking needs to be
 free of traps (the Bug leave rule of Lumelsky and Stepanov):
 
-* *move to goal* wants the goal direction (0°). It applies when the robot is not tracking a
-  boundary and the goal direction is free.
-* *track object boundary* starts when the goal direction is blocked. It picks, once, the
-  side nearer the goal direction (the side of the free direction closest to 0°) and keeps
-  the obstacle on the other side: it wants the tangent to the nearest obstacle point on
-  that side, turned towards or away from it to hold a standoff distance. It lets go only
-  when the goal direction is free **and** the robot is closer to the goal than where the
-  tracking began.
-* *avoid collision* subsumes both: whenever the wanted direction is not free it takes the
-  free sensor direction closest to it (ties broken away from the tracked boundary); when no
-  direction is free it takes the one with the most room.
+* *move to goal* takes the goal direction (0°) when the robot is not tracking a boundary
+  and the goal direction is free.
+* *avoid collision* reacts when the wanted direction is blocked: it takes the free sensor
+  direction closest to it. When the goal direction gets blocked (the Bug *hit point*), it
+  turns to the free direction nearest the goal, and the side of that turn fixes, once, the
+  side on which boundary tracking keeps the obstacle (the side nearer the goal direction;
+  ties go to the half with more room, then left). With no free direction at all it takes
+  the one with the most room.
+* *track object boundary* then follows the obstacle: from the estimated heading it tries the
+  direction 90° towards the boundary, then turns away from it 22.5° at a time and takes the
+  first free direction, which hugs the boundary round convex corners (even a 5 cm door
+  frame) and out of concave pockets alike. It lets go only when the goal direction is free
+  **and** the robot is closer to the goal than at the hit point (the Bug leave rule, which
+  is what guarantees escape from concave pockets).
+
+The heading is the memory's: the last action taken, corrected for the turn of the goal
+bearing during that step. The memory assumes the proposal is what was done; when something
+else acted (the learner), :meth:`Reflexes.note_action` tells it.
 
 A direction is *free* when no sensed obstacle point lies in the rectangle the robot's disc
 sweeps during one step along it, lengthened by a front margin (so that after the move the
@@ -72,15 +79,8 @@ class ReflexConfig:
             emergency (ours: 0.2 m).
         side_margin_m: extra half-width of the swept rectangle, m; small, because the office
             door leaves only ≈ 0.2 m of play (ours: 0.04 m).
-        track_range_m: obstacle points farther than this (from the surface, m) are not a
-            boundary to track (ours: 1.0 m).
-        track_distance_m: standoff distance boundary tracking holds, m (ours: 0.3 m).
-        track_band_m: the standoff error, m, that turns the robot the full
-            ``track_turn_deg`` towards or away from the boundary (ours: 0.2 m).
-        track_turn_deg: the largest turn off the tangent that the standoff correction makes
-            (ours: 45°).
-        lost_turn_deg: turn towards the boundary side when no boundary point is in range,
-            to wrap round a convex corner or a thin door frame (ours: 67.5°).
+        sweep_start_deg: boundary tracking first tries the direction this far from the
+            heading towards the boundary, then turns away in 22.5° steps (ours: 90°).
         leave_margin_m: the robot leaves a boundary only when closer to the goal than where
             tracking began by at least this much, m, so odometry noise cannot cause
             chattering (ours: 0.05 m).
@@ -90,11 +90,7 @@ class ReflexConfig:
     step_m: float = 0.25
     front_margin_m: float = 0.2
     side_margin_m: float = 0.04
-    track_range_m: float = 1.0
-    track_distance_m: float = 0.3
-    track_band_m: float = 0.2
-    track_turn_deg: float = 45.0
-    lost_turn_deg: float = 67.5
+    sweep_start_deg: float = 90.0
     leave_margin_m: float = 0.05
 
     def __post_init__(self) -> None:
@@ -102,11 +98,11 @@ class ReflexConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"ReflexConfig.{name} must be a finite number >= 0, got {value!r}")
-        for name in ("robot_radius_m", "step_m", "track_band_m"):
+        for name in ("robot_radius_m", "step_m"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"ReflexConfig.{name} must be > 0, got {getattr(self, name)!r}")
-        if self.track_turn_deg > 90 or self.lost_turn_deg > 180:
-            raise ConfigError("ReflexConfig.track_turn_deg must be <= 90 and lost_turn_deg <= 180")
+        if self.sweep_start_deg > 180:
+            raise ConfigError(f"ReflexConfig.sweep_start_deg must be <= 180, got {self.sweep_start_deg!r}")
 
 
 @dataclass(frozen=True)
@@ -237,27 +233,26 @@ class Reflexes:
         if mem.tracking and free[0] and d < mem.start_distance_m - cfg.leave_margin_m:
             mem.tracking = False
         if not mem.tracking and not free[0]:
+            # The hit point: avoid collision takes the free direction nearest the goal, and
+            # that choice fixes, once, the side boundary tracking will keep the obstacle on.
             mem.tracking = True
-            mem.side = self._choose_side(free, room, x)
+            mem.side = self._choose_side(free, x)
             mem.start_distance_m = d
-            mem.steps = 0
-
-        if not mem.tracking:
-            wanted, behaviour, prefer = 0, MOVE_TO_GOAL, LEFT
+            mem.steps = 1
+            chosen, behaviour = closest_free(free, room, 0, -mem.side), AVOID_COLLISION
+        elif not mem.tracking:
+            chosen, behaviour = 0, MOVE_TO_GOAL
         else:
-            wanted = direction_index(self._tangent_deg(ir_m, sonar_m, heading))
-            behaviour, prefer = TRACK_BOUNDARY, -mem.side  # on ties, turn away from the boundary
+            chosen, behaviour = self._sweep(free, 0.0 if heading is None else heading), TRACK_BOUNDARY
             mem.steps += 1
-
-        chosen = wanted
-        if not free[wanted]:
-            chosen, behaviour = closest_free(free, room, wanted, prefer), AVOID_COLLISION
+            if not free[chosen]:  # boxed in: nothing free anywhere
+                chosen, behaviour = closest_free(free, room, chosen, -mem.side), AVOID_COLLISION
         action = float(DIRECTIONS_DEG[chosen])
         self._last_action_deg = action
         self._last_goal_distance_m = d
         return ReflexProposal(action_deg=action, behaviour=behaviour)
 
-    def _choose_side(self, free: np.ndarray, room: np.ndarray, x: np.ndarray) -> int:
+    def _choose_side(self, free: np.ndarray, x: np.ndarray) -> int:
         """The side nearer the goal direction: go round by the free direction closest to 0°."""
         for n in range(1, N_DIRECTIONS // 2):
             left, right = bool(free[n]), bool(free[-n])
@@ -271,20 +266,15 @@ class Reflexes:
         right_room = xs[9:16].sum() + xs[25:32].sum()
         return LEFT if right_room > left_room else RIGHT
 
-    def _tangent_deg(self, ir_m: np.ndarray, sonar_m: np.ndarray, heading: float | None) -> float:
-        """Direction along the tracked boundary, holding the standoff distance (goal-relative degrees)."""
-        cfg = self.config
+    def _sweep(self, free: np.ndarray, heading: float) -> int:
+        """Wall-following sweep: from ``sweep_start_deg`` towards the boundary, turn away from it
+        in 22.5° steps and take the first free direction (hugging the boundary through convex
+        and concave corners alike). Returns a direction index; the heading if none is free.
+        """
         w = self.memory.side
-        ranges = np.minimum(np.where(ir_m < self.situation_config.ir_max_range_m * (1 - 1e-6), ir_m, np.inf), sonar_m)
-        angles = np.arange(N_IR) * DIRECTION_STEP_DEG
-        candidates = ranges < cfg.track_range_m
-        if heading is not None:
-            # Only points ahead-of-abeam to rear quarter on the tracked side belong to the boundary.
-            offset = wrap_deg(angles - heading) * w
-            candidates &= (offset >= -1e-9) & (offset <= 135.0 + 1e-9)
-        if not np.any(candidates):
-            base = 0.0 if heading is None else heading
-            return base + w * cfg.lost_turn_deg
-        k = int(np.argmin(np.where(candidates, ranges, np.inf)))
-        error = (ranges[k] - cfg.track_distance_m) / cfg.track_band_m
-        return float(angles[k] - w * 90.0 + w * cfg.track_turn_deg * min(1.0, max(-1.0, error)))
+        first = direction_index(heading + w * self.config.sweep_start_deg)
+        for n in range(N_DIRECTIONS):
+            k = (first - w * n) % N_DIRECTIONS
+            if free[k]:
+                return k
+        return direction_index(heading)

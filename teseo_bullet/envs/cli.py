@@ -1,0 +1,81 @@
+"""``teseo-bullet trial``: one reflex-only trial, its outcome printed and its path plotted."""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+from typing import Any
+
+BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--world", default="office", help="built-in world name or a .toml path (default: office)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the trial's noise and random start (default: 0)")
+    parser.add_argument("--max-steps", type=int, default=300, help="decision steps before the trial is truncated (default: 300)")
+    parser.add_argument("--plot", default="trial.png", help="where to write the trajectory plot (default: trial.png)")
+    parser.add_argument("--random-start", action="store_true", help="start from a random free pose in the office")
+
+
+def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dict[str, Any]:
+    """Drive ``env`` with its own reflex proposals until the goal or ``max_steps``; return the record."""
+    obs, info = env.reset(seed=seed, options={"random_start": True} if random_start else None)
+    xy = [(info["x"], info["y"])]
+    behaviours: list[str] = []
+    total = 0.0
+    collisions = emergencies = steps = 0
+    reached = bool(info["reached"])
+    while not reached and steps < max_steps:
+        behaviours.append(info["reflex"])
+        obs, z, terminated, truncated, info = env.step([info["reflex_action"]])
+        steps += 1
+        total += z
+        collisions += bool(info["collision"])
+        emergencies += bool(info["emergency"])
+        xy.append((info["x"], info["y"]))
+        reached = bool(terminated)
+    import numpy as np
+
+    pts = np.asarray(xy)
+    return {
+        "reached": reached, "steps": steps, "total_reinforcement": total, "collisions": collisions,
+        "emergencies": emergencies, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
+        "behaviours": Counter(behaviours), "xy": pts, "behaviour_per_step": behaviours,
+    }
+
+
+def main(args: argparse.Namespace) -> int:
+    from teseo_bullet.errors import ConfigError
+
+    if args.max_steps < 1:
+        raise ConfigError(f"--max-steps must be >= 1, got {args.max_steps}")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import numpy as np
+
+    from teseo_bullet.envs.office import OfficeEnv
+    from teseo_bullet.plotting import Trajectory, plot_world
+
+    env = OfficeEnv(world=args.world)
+    try:
+        rec = run_trial(env, seed=args.seed, max_steps=args.max_steps, random_start=args.random_start)
+        world = env.world
+    finally:
+        env.close()
+    outcome = "reached the goal" if rec["reached"] else "did not reach the goal"
+    print(f"world {world.name}: {outcome} in {rec['steps']} steps")
+    print(f"total reinforcement {rec['total_reinforcement']:.2f}, collisions {rec['collisions']}, "
+          f"emergencies {rec['emergencies']}, path length {rec['path_length']:.2f} m")
+    print("behaviours: " + ", ".join(f"{b} {rec['behaviours'].get(b, 0)}" for b in BEHAVIOUR_MARKS))
+    # Point i of the path is where the behaviour of step i decided (the last point has none).
+    per_step = np.array(rec["behaviour_per_step"] + [""])
+    marks = {b: np.flatnonzero(per_step == b) for b in BEHAVIOUR_MARKS}
+    traj = Trajectory(rec["xy"], label="reflex-only trial", marks=marks,
+                      styles={"avoid_collision": {"color": "tab:red", "marker": "x", "s": 18, "label": "avoid collision"},
+                              "move_to_goal": {"color": "tab:green", "marker": "o", "s": 10, "label": "move to goal"},
+                              "track_boundary": {"color": "tab:blue", "marker": "s", "s": 10, "label": "track boundary"}})
+    fig = plot_world(world, trajectories=[traj], title=f"{world.name}: reflexes alone, seed {args.seed}")
+    fig.savefig(args.plot, dpi=120, bbox_inches="tight")
+    print(f"wrote {args.plot}")
+    return 0

@@ -1,0 +1,341 @@
+"""OfficeEnv: the paper's task as a Gymnasium environment (SPEC §1–6).
+
+The env composes the simulation (:class:`teseo_bullet.sim.simulation.Simulation`, the only
+pybullet user) with the pure task layer (:mod:`teseo_bullet.task`): situation, reinforcement
+and reflexes. It is registered as ``teseo_bullet/Office-v0`` by ``import teseo_bullet``, with
+the 300-step limit set there.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from teseo_bullet.errors import ConfigError
+from teseo_bullet.sim.config import OdometryConfig, SimConfig
+from teseo_bullet.sim.types import Pose, wrap_angle
+from teseo_bullet.task.reflexes import ReflexConfig, Reflexes
+from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, reinforcement
+from teseo_bullet.task.situation import N_SITUATION, SONAR_SLICE, SituationConfig, situation
+from teseo_bullet.world import World, load_world
+
+
+@dataclass(frozen=True)
+class OfficeEnvConfig:
+    """Everything OfficeEnv needs besides the world, nested (written whole into dataset metadata).
+
+    Attributes:
+        sim: the simulated robot, sensing and motion (see ``docs/robot.md``).
+        odometry: dead-reckoning noise at scale 1 (the env's ``odometry_noise`` scales it).
+        reinforcement: z and b̂ (SPEC §5, §7).
+        reflexes: the reflexes' geometry and thresholds (SPEC §6, see ``docs/env.md``).
+        goal_decay_m: the goal coding's length scale, g = exp(−d / goal_decay_m) (ours: 3 m);
+            the readings' maximum ranges come from ``sim.sensing`` so the two cannot disagree.
+        step_m: how far one decision translates, m (paper: 0.25 m).
+        start_region: world region that ``random_start`` samples free starts from (ours: "office").
+        render_width, render_height: pixels of the ``rgb_array`` image (ours: 320 × 240).
+    """
+
+    sim: SimConfig = field(default_factory=SimConfig)
+    odometry: OdometryConfig = field(default_factory=OdometryConfig)
+    reinforcement: ReinforcementConfig = field(default_factory=ReinforcementConfig)
+    reflexes: ReflexConfig = field(default_factory=ReflexConfig)
+    goal_decay_m: float = 3.0
+    step_m: float = 0.25
+    start_region: str = "office"
+    render_width: int = 320
+    render_height: int = 240
+
+    def __post_init__(self) -> None:
+        for name, cls in (("sim", SimConfig), ("odometry", OdometryConfig),
+                          ("reinforcement", ReinforcementConfig), ("reflexes", ReflexConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"OfficeEnvConfig.{name}: expected a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        if not (isinstance(self.step_m, (int, float)) and math.isfinite(self.step_m) and self.step_m > 0):
+            raise ConfigError(f"OfficeEnvConfig.step_m: must be a finite number > 0, got {self.step_m!r}")
+        for name in ("render_width", "render_height"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 16:
+                raise ConfigError(f"OfficeEnvConfig.{name}: expected an integer >= 16, got {v!r}")
+        self.situation  # validates goal_decay_m
+
+    @property
+    def situation(self) -> SituationConfig:
+        """The 40-vector's scaling, with the sensors' own maximum ranges."""
+        s = self.sim.sensing
+        return SituationConfig(ir_max_range_m=s.ir_max_range, sonar_max_range_m=s.sonar_max_range,
+                               goal_decay_m=self.goal_decay_m)
+
+
+def _has_display() -> bool:
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+class OfficeEnv(gym.Env):
+    """Teseo, a Nomad 200, must reach a goal from an office while avoiding obstacles.
+
+    One step is one of the paper's decisions (SPEC §3): the action is a direction of travel
+    relative to the odometric vector from the robot to the goal; the robot steers its wheels
+    to it and translates 0.25 m in PyBullet physics while its turret turns so that, after
+    the move, the front sensors face the goal by odometry. An emergency routine stops and
+    retracts the robot when a range sensor facing the travel direction reads closer than
+    0.15 m or a bumper fires.
+
+    ## Action space
+
+    ``Box(-1, 1, (1,), float32)``: α / 180°, α ∈ [−180°, 180°] the direction of travel
+    relative to the goal direction, CCW positive. Out-of-range values are clipped
+    symmetrically to [−1, 1]; NaN or infinite values raise ``ValueError``.
+
+    ## Observation space
+
+    ``Box(0, 1, (40,), float32)``, the paper's situation (SPEC §4):
+
+    | index | meaning |
+    |-------|---------|
+    | 0–15  | infrared range / 0.6 m, sensor facing the goal first, then CCW (1 = nothing in range) |
+    | 16–31 | sonar range / 6.5 m, same order (specular: grazing surfaces give no echo) |
+    | 32–39 | 8 triangular units coding g = exp(−d/3 m) of the odometric goal distance d |
+
+    ## Rewards
+
+    The paper's reinforcement z ∈ [−3, 0] (SPEC §5): −3 after a collision, an emergency stop,
+    or a range reading below the safety distance; otherwise −|α|/180° − proximity, with
+    proximity rising from 0 to 1 as the smallest range falls from 0.5 m to 0.15 m.
+
+    ## Episode end
+
+    ``terminated`` when the true robot centre is within the world's goal radius (0.25 m) of
+    the goal. ``truncated`` only by the TimeLimit wrapper (300 steps, set at registration).
+
+    ## Info
+
+    Every step and at reset: ``x, y, heading`` (true pose), ``odo_x, odo_y, odo_heading``,
+    ``goal_x, goal_y, goal_distance`` (odometric), ``t`` (simulated s), ``collision,
+    emergency, bumpers`` (of the last move), ``min_range`` (m), ``reflex_action`` (α / 180° of
+    what the reflexes would do now), ``reflex_action_deg``, ``reflex`` (the behaviour that
+    decided), ``b_estimate`` (b̂ of this situation, SPEC §7), ``reached``.
+
+    ## Arguments
+
+    | keyword | meaning |
+    |---------|---------|
+    | ``world`` | built-in world name, a ``.toml`` path, or a :class:`~teseo_bullet.world.World` (default ``"office"``) |
+    | ``start`` | (x, y, heading rad) start pose; default the world's |
+    | ``goal`` | (x, y) goal; default the world's |
+    | ``sensor_noise`` | scale of the sensors' noise (1 = ``config.sim.sensing``'s, 0 = exact) |
+    | ``odometry_noise`` | scale of the odometry noise (1 = ``config.odometry``'s, 0 = exact) |
+    | ``render_mode`` | ``None``, ``"rgb_array"`` (headless camera image) or ``"human"`` (PyBullet GUI; needs a display) |
+    | ``config`` | an :class:`OfficeEnvConfig` |
+
+    ``reset(seed=..., options=...)``: options may give ``start`` (x, y, heading), or
+    ``random_start=True`` (a free, reachable start in ``config.start_region``, uniform heading),
+    and ``goal`` (x, y). The seed spawns three independent Generators: start sampling, sensor
+    noise, odometry noise. Same seed and same actions give identical observations, bit for bit.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        world: str | Path | World = "office",
+        start: tuple[float, float, float] | None = None,
+        goal: tuple[float, float] | None = None,
+        sensor_noise: float = 1.0,
+        odometry_noise: float = 1.0,
+        render_mode: str | None = None,
+        config: OfficeEnvConfig | None = None,
+    ) -> None:
+        super().__init__()
+        self.config = OfficeEnvConfig() if config is None else config
+        if not isinstance(self.config, OfficeEnvConfig):
+            raise ConfigError(f"OfficeEnv: config must be an OfficeEnvConfig, got {type(config).__name__}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"OfficeEnv: render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}")
+        if render_mode == "human" and not _has_display():
+            raise ConfigError("OfficeEnv: render_mode='human' needs a display (DISPLAY is not set); use 'rgb_array'")
+        for name, value in (("sensor_noise", sensor_noise), ("odometry_noise", odometry_noise)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"OfficeEnv: {name} must be a finite number >= 0, got {value!r}")
+        self.render_mode = render_mode
+        self.world = world if isinstance(world, World) else load_world(world)
+        self._start = None if start is None else self._pose_option(start, "start")
+        self._goal_default = None if goal is None else self._goal_option(goal, "goal")
+        self.sensor_noise = float(sensor_noise)
+        self.odometry_noise = float(odometry_noise)
+
+        sim_cfg = self.config.sim
+        sensing = sim_cfg.sensing
+        sim_cfg = replace(sim_cfg, sensing=replace(
+            sensing, ir_noise_std=sensing.ir_noise_std * self.sensor_noise,
+            sonar_noise_rel=min(1.0, sensing.sonar_noise_rel * self.sensor_noise)))
+        odo = self.config.odometry
+        self._odometry_config = replace(odo, distance_noise_rel=min(1.0, odo.distance_noise_rel * self.odometry_noise),
+                                        heading_noise_deg=min(180.0, odo.heading_noise_deg * self.odometry_noise))
+        self._situation_config = self.config.situation
+
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(N_SITUATION,), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+
+        from teseo_bullet.sim.simulation import Simulation  # the only pybullet user
+
+        self._sim = Simulation(self.world, sim_cfg, gui=(render_mode == "human"))
+        self._reflexes = Reflexes(self.config.reflexes, self._situation_config)
+        self._odometry = None
+        self._goal = self.world.goal
+        self._obs: np.ndarray | None = None
+        self._info: dict[str, Any] = {}
+
+    # -- helpers ---------------------------------------------------------------------------
+
+    @staticmethod
+    def _pose_option(value: Any, key: str) -> tuple[float, float, float]:
+        try:
+            x, y, h = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"OfficeEnv: {key} must be (x, y, heading), got {value!r}") from None
+        if not all(math.isfinite(v) for v in (x, y, h)):
+            raise ConfigError(f"OfficeEnv: {key} must be finite, got {value!r}")
+        return (x, y, h)
+
+    @staticmethod
+    def _goal_option(value: Any, key: str) -> tuple[float, float]:
+        try:
+            x, y = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"OfficeEnv: {key} must be (x, y), got {value!r}") from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ConfigError(f"OfficeEnv: {key} must be finite, got {value!r}")
+        return (x, y)
+
+    def _goal_vector(self) -> tuple[float, float]:
+        """Odometric (distance, world bearing) from the robot to the goal."""
+        p = self._odometry.pose
+        dx, dy = self._goal[0] - p.x, self._goal[1] - p.y
+        return math.hypot(dx, dy), math.atan2(dy, dx)
+
+    def _odometric_turret(self) -> float:
+        # The turret encoder is read relative to the steer: the odometric heading error
+        # applies to both alike.
+        true = self._sim.true_pose()
+        return wrap_angle(self._odometry.pose.heading + (self._sim.turret_angle() - true.heading))
+
+    def _observe(self, alpha_deg: float, outcome: Any | None) -> tuple[np.ndarray, float, dict[str, Any]]:
+        readings = self._sim.sense(self._sensor_rng)
+        d, _ = self._goal_vector()
+        x = situation(readings.ir, readings.sonar, d, self._situation_config)
+        min_range = float(min(np.min(readings.ir), np.min(readings.sonar)))
+        collision = bool(outcome.collision) if outcome is not None else False
+        emergency = bool(outcome.emergency) if outcome is not None else False
+        bumpers = int(outcome.bumpers) if outcome is not None else int(readings.bumpers)
+        z = reinforcement(alpha_deg, min_range, collision, emergency, self.config.reinforcement)
+        proposal = self._reflexes.propose(x, d)
+        true = self._sim.true_pose()
+        odo = self._odometry.pose
+        reached = math.hypot(true.x - self._goal[0], true.y - self._goal[1]) <= self.world.goal_radius
+        info = {
+            "x": true.x, "y": true.y, "heading": true.heading,
+            "odo_x": odo.x, "odo_y": odo.y, "odo_heading": odo.heading,
+            "goal_x": float(self._goal[0]), "goal_y": float(self._goal[1]), "goal_distance": d,
+            "t": float(self._sim.time),
+            "collision": collision, "emergency": emergency, "bumpers": bumpers, "min_range": min_range,
+            "reflex_action": proposal.action_deg / 180.0, "reflex_action_deg": proposal.action_deg,
+            "reflex": proposal.behaviour,
+            "b_estimate": b_estimate(d, float(x[SONAR_SLICE][0]), self.config.reinforcement),
+            "reached": reached,
+        }
+        return x, z, info
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"start", "random_start", "goal"})
+        if unknown:
+            raise ConfigError(f"OfficeEnv.reset: unknown option {unknown[0]!r} (known: goal, random_start, start)")
+        # One SeedSequence per episode: from the seed when given, else from the env's own
+        # np_random (itself seeded by the first reset), so every episode is reproducible.
+        entropy = seed if seed is not None else int(self.np_random.integers(0, 2**63 - 1))
+        start_ss, sensor_ss, odo_ss = np.random.SeedSequence(entropy).spawn(3)
+        start_rng = np.random.default_rng(start_ss)
+        self._sensor_rng = np.random.default_rng(sensor_ss) if self.sensor_noise > 0 else None
+        odo_rng = np.random.default_rng(odo_ss) if self.odometry_noise > 0 else None
+
+        self._goal = self._goal_option(options["goal"], "goal") if "goal" in options else (
+            self._goal_default if self._goal_default is not None else tuple(self.world.goal))
+        if options.get("random_start"):
+            from teseo_bullet.planning import sample_free_start
+
+            start = sample_free_start(self.world, self.config.start_region, start_rng)
+        elif "start" in options:
+            start = self._pose_option(options["start"], "start")
+        else:
+            start = self._start if self._start is not None else tuple(self.world.start)
+        pose = Pose(float(start[0]), float(start[1]), wrap_angle(float(start[2])))
+        turret = math.atan2(self._goal[1] - pose.y, self._goal[0] - pose.x)
+        self._sim.reset(pose, turret)
+        from teseo_bullet.sim.odometry import Odometry
+
+        self._odometry = Odometry(pose, self._odometry_config, odo_rng)
+        self._reflexes.reset()
+        self._obs, _, self._info = self._observe(0.0, None)
+        return self._obs.copy(), dict(self._info)
+
+    def step(self, action):
+        if self._odometry is None:
+            raise RuntimeError("OfficeEnv.step called before reset")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.size != 1:
+            raise ValueError(f"OfficeEnv.step: the action must hold one number (alpha / 180 deg), got shape {np.shape(action)}")
+        if not math.isfinite(a[0]):
+            raise ValueError(f"OfficeEnv.step: the action must be finite, got {a[0]!r}")
+        alpha_deg = float(np.clip(a[0], -1.0, 1.0)) * 180.0
+        self._reflexes.note_action(alpha_deg)
+
+        # SPEC §3: α is relative to the odometric robot→goal vector; steer from the odometric
+        # heading; aim the turret at where the goal will be, by odometry, after the move.
+        odo = self._odometry.pose
+        _, bearing = self._goal_vector()
+        heading = bearing + math.radians(alpha_deg)
+        steer_delta = wrap_angle(heading - odo.heading)
+        s = self.config.step_m
+        px, py = odo.x + s * math.cos(heading), odo.y + s * math.sin(heading)
+        turret_target = math.atan2(self._goal[1] - py, self._goal[0] - px)
+        turret_delta = wrap_angle(turret_target - self._odometric_turret())
+        outcome = self._sim.move(steer_delta, turret_delta, s)
+        self._odometry.update(steer_delta, outcome.distance)
+        if outcome.distance != s:
+            # The move was cut short: turn the turret the rest of the way so that sensor 0
+            # faces the goal again (turning in place sweeps no new space, SPEC §3).
+            _, bearing = self._goal_vector()
+            rest = wrap_angle(bearing - self._odometric_turret())
+            if abs(rest) > 1e-9:
+                self._sim.move(0.0, rest, 0.0)
+
+        self._obs, z, self._info = self._observe(alpha_deg, outcome)
+        terminated = bool(self._info["reached"])
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), float(z), terminated, False, dict(self._info)
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self._sim.render_rgb(self.config.render_width, self.config.render_height)
+        return None
+
+    def close(self) -> None:
+        sim = getattr(self, "_sim", None)
+        if sim is not None:
+            sim.close()
+            self._sim = None
