@@ -16,18 +16,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
-from teseo_bullet.analysis import maps, plots, transforms
-from teseo_bullet.analysis.load import dataset_worlds, experiment_name, has_probe, open_dataset, snapshot_trials
+from teseo_bullet.analysis import figures
+from teseo_bullet.analysis.load import experiment_name, has_probe, open_dataset, snapshot_trials
 
-#: Trials whose paths the paper shows (figs 5 and 6); the report adds the run's last trial.
-TRAJECTORY_TRIALS: tuple[int, ...] = (1, 10)
-#: How many snapshots the module-territory figure shows side by side, at most.
-MAX_TERRITORY_PANELS = 4
 DPI = 110
-_TRAJECTORY_COLUMNS = ["run", "trial", "step", "x", "y", "source", "collision", "emergency"]
 
 
 @dataclass
@@ -80,21 +74,12 @@ def _html_table(df: pd.DataFrame) -> str:
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def _save(fig: Any, out: Path, name: str, figures: dict[str, Path], dpi: int) -> str:
+def _save(fig: Any, out: Path, name: str, saved: dict[str, Path], dpi: int) -> str:
     path = out / name
-    # Fixed metadata so the same data gives the same PNG bytes on every rerun.
+    # No "Software" stamp, so the same data gives the same PNG bytes on every rerun.
     fig.savefig(path, dpi=dpi, metadata={"Software": None})
-    figures[path.stem] = path
+    saved[path.stem] = path
     return name
-
-
-def _pick_territory_trials(available: list[int], last: int) -> list[int]:
-    """Up to MAX_TERRITORY_PANELS snapshots spread from the first to ``last`` trial."""
-    candidates = [t for t in available if t <= last]
-    if len(candidates) <= MAX_TERRITORY_PANELS:
-        return candidates
-    idx = np.linspace(0, len(candidates) - 1, MAX_TERRITORY_PANELS).round().astype(int)
-    return [candidates[i] for i in dict.fromkeys(idx.tolist())]
 
 
 def build_report(
@@ -111,172 +96,63 @@ def build_report(
     ``robot_radius`` (m) is the disc the shortest-path planner clears, for path efficiency.
     """
     ds = open_dataset(dataset)
+    chosen = figures.choose_run(ds, run)
     out_dir = Path(out) if out is not None else Path(dataset) / "report"
     out_dir.mkdir(parents=True, exist_ok=True)
-    from teseo_bullet.errors import DatasetError
-
-    runs = ds.runs
-    if not runs:
-        raise DatasetError(f"{ds.path}: no complete run to report on")
-    chosen = runs[0] if run is None else int(run)
-    if chosen not in runs:
-        raise DatasetError(f"{ds.path}: no complete run {chosen} (complete runs: {runs}); check --run")
-
     trials = ds.trials()
-    worlds = dataset_worlds(ds)
-    base = worlds[ds.manifest["world"]["name"]]
-    phases = list(dict.fromkeys(trials.sort_values(["run", "trial"])["phase"].astype(str)))
-    figures: dict[str, Path] = {}
+    phases = figures.phases_of(trials)
+    saved: dict[str, Path] = {}
     notes: list[str] = []
     sections: list[Section] = []
 
-    learn = transforms.select_phase(trials, "learn")
-    if learn.empty:  # a dataset without a learn phase: treat its first phase as learning
-        learn = transforms.select_phase(trials, phases[0])
-    learn_phase = str(learn["phase"].iloc[0])
-    run_learn = learn[learn["run"] == chosen].sort_values("trial")
-    last_trial = int(run_learn["trial"].max())
+    def add(title: str, name: str, drawn: figures.Drawn) -> None:
+        sections.append(Section(title, [drawn.caption], _save(drawn.figure, out_dir, name, saved, dpi)))
 
-    # Trajectories (figs 5-6).
-    wanted = [t for t in TRAJECTORY_TRIALS if t in set(run_learn["trial"])] + [last_trial]
-    wanted = list(dict.fromkeys(wanted))
-    steps_sel = ds.steps(runs=[chosen], trials=wanted, columns=_TRAJECTORY_COLUMNS)
-    paths = {f"run {chosen}, trial {t}": transforms.trajectory(steps_sel, trials, chosen, t) for t in wanted}
-    fig = plots.plot_trajectories(paths, worlds.get(str(run_learn["world"].iloc[0]), base))
-    sections.append(
-        Section(
-            "Trajectories (figs 5–6)",
-            [
-                f"Trials {', '.join(map(str, wanted))} of run {chosen}. Blue dots: the network chose the move; "
-                "orange triangles: a reflex acted; red crosses: the move from there collided; purple squares: "
-                "the emergency routine stopped it."
-            ],
-            _save(fig, out_dir, "trajectories.png", figures, dpi),
-        )
-    )
-
-    # Learning curves (figs 7-9).
-    curves = transforms.learning_curves(trials, phase=learn_phase)
-    fig = plots.plot_learning_curves(curves, one_run=run_learn, one_run_label=f"run {chosen}")
-    n_runs = int(learn["run"].nunique())
-    sections.append(
-        Section(
-            "Learning curves (figs 7–9)",
-            [
-                f"Mean over {n_runs} run(s) with a ±1 std band (population std, as the paper's Table 1), "
-                f"run {chosen} drawn thin; the green diamond is the paper's final value (Table 1)."
-            ],
-            _save(fig, out_dir, "learning_curves.png", figures, dpi),
-        )
-    )
-
-    # Reflex share per trial (beyond the paper).
-    share = transforms.per_trial_summary(trials, "reflex_share", phase=learn_phase)
-    fig = plots.plot_per_trial(share, ylabel="share of steps where a reflex acted", title="Reflex share per trial", ylim=(0, 1))
-    sections.append(
-        Section("Reflex share per trial", ["How much the reflexes still drive the robot as the network grows."], _save(fig, out_dir, "reflex_share.png", figures, dpi))
-    )
-
-    # Situation-action and module-territory maps (fig 10 and beyond).
-    available = snapshot_trials(ds, chosen)
+    add("Trajectories (figs 5–6)", "trajectories.png", figures.trajectories(ds, chosen))
+    add("Learning curves (figs 7–9)", "learning_curves.png", figures.learning_curves(ds, chosen))
+    add("Reflex share per trial", "reflex_share.png", figures.reflex_share(ds))
     if not has_probe(ds):
         notes.append("no probe.parquet: the situation-action and module-territory maps are left out")
-    elif not available:
-        notes.append(f"no controller snapshots for run {chosen}: the maps are left out")
+    elif not snapshot_trials(ds, chosen):
+        notes.append(f"no controller snapshots for run {chosen}: the situation-action and module-territory maps are left out")
     else:
-        probe = ds.probe()
-        map_trial = max(t for t in available if t <= last_trial) if min(available) <= last_trial else available[-1]
-        sa = maps.situation_action_map(ds.controller(chosen, map_trial), probe, goal_id=0)
-        fig = plots.plot_situation_action_map(sa, base, title=f"Situation-action map, run {chosen} after trial {map_trial}")
-        sections.append(
-            Section(
-                "Situation-action map (fig 10)",
-                [
-                    f"The greedy move (prototype + μ) of the controller after trial {map_trial} at each of the "
-                    f"{len(sa)} probe locations, sensed with the turret facing the goal; orange where no module "
-                    f"wins and the reflexes would act ({int(sa['reflex'].sum())} locations)."
-                ],
-                _save(fig, out_dir, "situation_action_map.png", figures, dpi),
-            )
-        )
-        chosen_trials = _pick_territory_trials(available, last_trial)
-        territories = maps.module_territories({t: ds.controller(chosen, t) for t in chosen_trials}, probe, goal_id=0)
-        fig = plots.plot_module_territories(territories, base)
-        shares = maps.territory_shares(territories)
-        shares_txt = ", ".join(f"trial {r.trial}: {100 * r.network_share:.0f}%" for r in shares.itertuples())
-        sections.append(
-            Section(
-                "Module territories",
-                [f"Which module wins at each probe location (one colour per module, grey: reflexes). Share of locations the network covers: {shares_txt}."],
-                _save(fig, out_dir, "module_territories.png", figures, dpi),
-            )
-        )
-
-    # Unexpected obstacle (fig 11).
+        add("Situation-action map (fig 10)", "situation_action_map.png", figures.situation_action(ds, chosen))
+        add("Module territories", "module_territories.png", figures.module_territories(ds, chosen))
     if "obstacle" in phases:
-        obstacle = trials[trials["phase"].astype(str) == "obstacle"]
-        after = trials[trials["phase"].astype(str) == "after"]
-        mine = [(f"last learning trial {last_trial}", last_trial)]
-        ob = obstacle[obstacle["run"] == chosen].sort_values("trial")
-        if len(ob):
-            mine.append((f"obstacle, trial {int(ob['trial'].iloc[0])}", int(ob["trial"].iloc[0])))
-        af = after[after["run"] == chosen].sort_values("trial")
-        if len(af):
-            mine.append((f"after, trial {int(af['trial'].iloc[0])}", int(af["trial"].iloc[0])))
-        steps_ob = ds.steps(runs=[chosen], trials=[t for _, t in mine], columns=_TRAJECTORY_COLUMNS)
-        ob_world = worlds.get(str(ob["world"].iloc[0]), base) if len(ob) else base
-        paths = {label: transforms.trajectory(steps_ob, trials, chosen, t) for label, t in mine}
-        fig = plots.plot_trajectories(paths, ob_world)
-        sections.append(
-            Section(
-                "Unexpected obstacle (fig 11)",
-                [f"Run {chosen}: the learned path, the first trial with the box ({ob_world.name}) on it, and the first trial after it is removed."],
-                _save(fig, out_dir, "obstacle.png", figures, dpi),
-            )
-        )
-        summary = transforms.phase_summary(trials)
-        fig = plots.plot_phase_curves(summary)
-        sections.append(Section("Obstacle phases", ["Total reinforcement and steps per trial, by phase."], _save(fig, out_dir, "obstacle_curves.png", figures, dpi)))
-
-    # Goal change.
+        add("Unexpected obstacle (fig 11)", "obstacle.png", figures.obstacle(ds, chosen))
+        add("Obstacle phases", "obstacle_curves.png", figures.phase_curves(ds))
     if "goal2" in phases:
-        summary = transforms.phase_summary(trials)
-        fig = plots.plot_phase_curves(summary)
-        sections.append(
-            Section(
-                "Goal change",
-                ["Total reinforcement and steps per trial while learning the first goal, then the second (goal2), then the first again (goal1)."],
-                _save(fig, out_dir, "goal_change.png", figures, dpi),
-            )
-        )
+        add("Goal change", "goal_change.png", figures.phase_curves(ds))
 
-    # Table 1 with path efficiency and clearance.
-    eff = transforms.path_efficiency(trials, worlds, robot_radius=robot_radius)
-    clear_steps = ds.steps(columns=["run", "trial", "min_range"])
-    table = transforms.table1(eff, clear_steps, phase=learn_phase)
-    shortest = eff.loc[eff["phase"].astype(str) == learn_phase, "shortest_path"]
+    table = figures.table1(ds, robot_radius=robot_radius)
+    shortest = figures.shortest_learn_path(ds, robot_radius=robot_radius)
+    n_runs = int(table["n_runs"].max()) if len(table) else 0
     sections.append(
         Section(
             "Table 1: final performance",
             [
-                f"The last {learn_phase!r} trial of each of {n_runs} run(s): mean (population std). "
+                f"The last learning trial of each of {n_runs} run(s): mean (population std), beside the paper's. "
                 f"Path efficiency = path length / shortest collision-free path for a disc of radius {robot_radius} m "
-                f"(grid planner on the world file; shortest path {_fmt(float(shortest.iloc[0]) if len(shortest) else float('nan'))} m). "
-                "Clearance is the smallest range reading after each move, in m from the robot's surface."
+                f"(grid planner on the world file; shortest path {_fmt(shortest)} m). Clearance is the smallest "
+                "range reading after each move, in m from the robot's surface."
             ],
             None,
             table1_display(table),
         )
     )
 
-    title = f"teseo_bullet report: {ds.path.name} ({experiment_name(ds)})"
-    intro = f"Experiment {experiment_name(ds)!r}, world {base.name!r}, {len(runs)} complete run(s), phases {', '.join(phases)}."
+    experiment = experiment_name(ds)
+    title = f"teseo_bullet report: {ds.path.name} ({experiment})"
+    intro = (
+        f"Experiment {experiment!r}, world {ds.manifest['world']['name']!r}, {len(ds.runs)} complete run(s), "
+        f"phases {', '.join(phases)}; trajectories and maps of run {chosen}."
+    )
     md_path = out_dir / "report.md"
     html_path = out_dir / "report.html"
     md_path.write_text(_markdown(title, intro, sections, notes), encoding="utf-8")
     html_path.write_text(_html(title, intro, sections, notes, out_dir), encoding="utf-8")
     table.to_csv(out_dir / "table1.csv", index=False)
-    return Report(out_dir, md_path, html_path, figures, notes, table)
+    return Report(out_dir, md_path, html_path, saved, notes, table)
 
 
 def _markdown(title: str, intro: str, sections: list[Section], notes: list[str]) -> str:
