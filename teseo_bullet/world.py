@@ -135,7 +135,11 @@ class World:
                              f" (regions: {', '.join(sorted(self.regions)) or 'none'})") from None
 
     def with_goal(self, goal: tuple[float, float]) -> World:
-        """The same world with another goal (checked like a goal in a file)."""
+        """The same world with another goal (checked like a goal in a file).
+
+        ``source`` and ``sha256`` still describe the file it was read from; :meth:`to_toml`
+        describes the changed world.
+        """
         g = (float(goal[0]), float(goal[1]))
         _check_pose_free(self.source, "goal", g, self.bounds, self.obstacles)
         return dataclasses.replace(self, goal=g)
