@@ -59,6 +59,14 @@ def _map_figure(n_panels: int, world: Any | None) -> tuple[Figure, list[Axes]]:
     return fig, list(axes)
 
 
+def _figure_legend(fig: Figure, ax: Axes) -> None:
+    """One legend for the whole figure, outside the maps so it hides no part of the world."""
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))
+    if unique:
+        fig.legend(list(unique.values()), list(unique.keys()), loc="outside right upper", fontsize=7, frameon=False)
+
+
 def draw_trajectory(ax: Axes, path: pd.DataFrame, *, legend: bool = True) -> None:
     """Draw one path (:func:`~teseo_bullet.analysis.transforms.trajectory`) onto ``ax``.
 
@@ -88,9 +96,10 @@ def plot_trajectories(paths: Mapping[str, pd.DataFrame], world: Any | None = Non
     :func:`~teseo_bullet.analysis.transforms.trajectory`.
     """
     fig, axes = _map_figure(max(len(paths), 1), world)
-    for i, (ax, (title, path)) in enumerate(zip(axes, paths.items(), strict=False)):
+    for ax, (title, path) in zip(axes, paths.items(), strict=False):
         _map_axes(ax, world, title)
-        draw_trajectory(ax, path, legend=(i == 0))
+        draw_trajectory(ax, path, legend=False)
+    _figure_legend(fig, axes[0])
     if suptitle:
         fig.suptitle(suptitle)
     return fig
@@ -155,7 +164,7 @@ def plot_situation_action_map(sa_map: pd.DataFrame, world: Any | None = None, *,
         )
     if len(ref):
         ax.plot(ref["x"], ref["y"], "o", ms=5, color=REFLEX_COLOUR, alpha=0.7, lw=0, zorder=4, label=f"reflexes act ({len(ref)})")
-    ax.legend(loc="best", fontsize=7, framealpha=0.8)
+    _figure_legend(fig, ax)
     return fig
 
 

@@ -68,6 +68,11 @@ def _markdown_table(df: pd.DataFrame) -> str:
     return "\n".join([head, rule, *body])
 
 
+def table1_markdown(table: pd.DataFrame) -> str:
+    """Table 1 (:func:`teseo_bullet.analysis.transforms.table1`) as a markdown table."""
+    return _markdown_table(table1_display(table))
+
+
 def _html_table(df: pd.DataFrame) -> str:
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in row) + "</tr>" for row in df.itertuples(index=False))
