@@ -36,7 +36,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The parser; only the module of ``command`` is imported (all of them when None)."""
+    """The parser; only the module of ``command`` is imported (none for the top-level help)."""
     parser = _Parser(prog="teseo-bullet", description=__doc__.splitlines()[0])
     from teseo_bullet import __version__
 
@@ -45,7 +45,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub.required = True
     for name, (module_name, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        if command is None or name == command:
+        if name == command:
             module = importlib.import_module(module_name)
             module.configure(p)
             p.set_defaults(_main=module.main)
