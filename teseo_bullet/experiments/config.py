@@ -53,6 +53,8 @@ class ExperimentConfig:
     probe_spacing: grid step of the probe locations for generalisation maps (ours: 0.25 m).
     probe_clearance: a probe location is kept when the nearest obstacle is at least this far
         from its centre (ours: 0.25 m, the robot's 0.225 m radius plus a margin).
+    sensor_noise, odometry_noise: scales of the env's sensor and odometry noise
+        (1 = the configured noise, 0 = exact), passed to ``OfficeEnv``.
     """
 
     name: str
@@ -62,6 +64,8 @@ class ExperimentConfig:
     max_steps: int = MAX_EPISODE_STEPS
     probe_spacing: float = 0.25
     probe_clearance: float = 0.25
+    sensor_noise: float = 1.0
+    odometry_noise: float = 1.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.runs, int) or self.runs <= 0:
@@ -74,6 +78,10 @@ class ExperimentConfig:
             raise ConfigError(f"experiment max_steps must be a positive integer, got {self.max_steps!r}")
         if not (math.isfinite(self.probe_spacing) and self.probe_spacing > 0):
             raise ConfigError(f"experiment probe_spacing must be > 0 m, got {self.probe_spacing!r}")
+        for name in ("sensor_noise", "odometry_noise"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"experiment {name} must be a finite number >= 0, got {v!r}")
         if not (math.isfinite(self.probe_clearance) and self.probe_clearance >= 0):
             raise ConfigError(f"experiment probe_clearance must be >= 0 m, got {self.probe_clearance!r}")
         if len({p.name for p in self.phases}) != len(self.phases):
@@ -151,9 +159,9 @@ def experiment_config(
 
 
 def _default_env_config() -> Any:
-    from teseo_bullet.envs.office import EnvConfig
+    from teseo_bullet.envs.office import OfficeEnvConfig
 
-    return EnvConfig()
+    return OfficeEnvConfig()
 
 
 def _default_learner_config() -> Any:

@@ -47,6 +47,7 @@ from teseo_bullet.experiments.manifest import (
 from teseo_bullet.experiments.recorder import Recorder
 from teseo_bullet.experiments.schema import PROBE_SCHEMA, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
 from teseo_bullet.experiments.writer import (
+    ROW_GROUP_ROWS,
     FileEntry,
     atomic_write,
     parquet_bytes,
@@ -133,7 +134,8 @@ def compute_run(tree: TeseoConfig, run: int, world_texts: dict[str, dict[str, st
             world = worlds[phase.world]
             # One env per phase (the world may change between phases); its own seed
             # from the run's sequence, so the rebuild is as deterministic as a swap.
-            env = OfficeEnv(world=world, config=tree.env)
+            env = OfficeEnv(world=world, config=tree.env, sensor_noise=exp.sensor_noise,
+                            odometry_noise=exp.odometry_noise)
             try:
                 for k in range(phase.trials):
                     trial += 1
@@ -154,8 +156,7 @@ def compute_run(tree: TeseoConfig, run: int, world_texts: dict[str, dict[str, st
             finally:
                 env.close()
     steps_table = steps.table()
-    # one row group per trial so that readers filtering on trial skip the others
-    groups = [steps_table.slice(a, b - a) for a, b in zip(trial_starts, trial_starts[1:] + [len(steps)])]
+    groups = [steps_table.slice(a, b - a) for a, b in trial_row_groups(trial_starts, len(steps), ROW_GROUP_ROWS)]
     steps_bytes = write_row_groups(groups, STEPS_SCHEMA, f"run {run} steps")
     return RunResult(
         run=run,
@@ -165,6 +166,18 @@ def compute_run(tree: TeseoConfig, run: int, world_texts: dict[str, dict[str, st
         snapshots=tuple(snapshots),
         wall_seconds=time.perf_counter() - started,
     )
+
+
+def trial_row_groups(starts: list[int], n_rows: int, max_rows: int) -> list[tuple[int, int]]:
+    """(begin, end) row ranges of whole trials, each at most ``max_rows`` unless one trial is longer."""
+    bounds = starts[1:] + [n_rows]
+    groups: list[tuple[int, int]] = []
+    for a, b in zip(starts, bounds):
+        if groups and b - groups[-1][0] <= max_rows:
+            groups[-1] = (groups[-1][0], b)
+        else:
+            groups.append((a, b))
+    return groups
 
 
 def _run_trial(env: Any, learner: Any, steps: Recorder, run: int, trial: int, phase: str,

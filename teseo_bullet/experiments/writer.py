@@ -23,11 +23,17 @@ from teseo_bullet.experiments.schema import float_columns
 #: Prefix of temporary files; anything starting with it is debris of an interrupted write.
 TMP_PREFIX = ".tmp-"
 
-# Fixed Parquet settings. zstd level 9 with byte-stream-split floats measured smallest on
-# recorded runs (see datasets/README.md, "Size"); row groups are set by the caller.
+# Fixed Parquet settings, chosen by measuring recorded runs (datasets/README.md, "Size"):
+# zstd 19 with byte-stream-split floats is the smallest; the Arrow schema is not stored
+# (Parquet's own logical types already read back as exactly our schema, and the stored copy
+# costs ~6 bytes/step); min/max statistics only on the columns readers filter on.
 PARQUET_VERSION = "2.6"
 COMPRESSION = "zstd"
-COMPRESSION_LEVEL = 9
+COMPRESSION_LEVEL = 19
+STATISTICS_COLUMNS = ("run", "trial", "step", "phase", "goal_id")
+#: a steps file's row group holds whole trials and at most this many rows (unless one trial
+#: alone is longer): small runs are one group; long ones split so trial filters skip groups.
+ROW_GROUP_ROWS = 4096
 
 
 @dataclass(frozen=True)
@@ -73,8 +79,8 @@ def _options(schema: pa.Schema) -> dict:
         # values); strings, ints and bools: dictionary (few distinct values).
         use_dictionary=[f.name for f in schema if f.name not in floats],
         column_encoding={name: "BYTE_STREAM_SPLIT" for name in floats},
-        write_statistics=True,
-        store_schema=True,
+        write_statistics=[c for c in STATISTICS_COLUMNS if c in schema.names],
+        store_schema=False,
     )
 
 
