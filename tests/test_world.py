@@ -306,7 +306,7 @@ def test_cli_prints_summary_and_writes_files(tmp_path, capsys):
     png, glb, toml = tmp_path / "m.png", tmp_path / "w.glb", tmp_path / "w.toml"
     assert _run_cli(["office", "--map", str(png), "--glb", str(glb), "--toml", str(toml)]) == 0
     out = capsys.readouterr().out
-    assert "shortest   10." in out and "obstacles  27" in out
+    assert "shortest   10." in out and "obstacles  29" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert glb.read_bytes()[:4] == b"glTF"
     assert load_world(toml).obstacles == load_world("office").obstacles
@@ -327,3 +327,14 @@ def test_world_planning_plotting_never_import_pybullet():
             "teseo_bullet.world_cli; x = w.load_world('office'); p.shortest_path(x, x.start[:2], x.goal); "
             "assert 'pybullet' not in sys.modules and 'matplotlib.pyplot' not in sys.modules, sorted(sys.modules)")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("name", ["office", "office-box"])
+def test_every_free_point_of_the_builtins_is_reachable(builtins, name):
+    # what a probe grid relies on: obstacle-free means reachable from the start
+    w = builtins[name]
+    xs = np.arange(w.bounds[0], w.bounds[2], 0.1)
+    ys = np.arange(w.bounds[1], w.bounds[3], 0.1)
+    free = free_mask(w, xs, ys)
+    assert free.sum() > 1500
+    np.testing.assert_array_equal(free_mask(w, xs, ys, reachable=True), free)
