@@ -1,0 +1,113 @@
+"""A World's obstacles as static PyBullet bodies (mass 0), plus an optional visual floor.
+
+All obstacles form ONE static body with a compound collision shape (one child box or
+cylinder per obstacle). Bullet refreshes the bounding box of every collision object at every
+substep, static ones included, so 27 separate bodies made a substep of the office cost
+~28 us against ~10 us for one compound body; rays and contacts are as exact either way.
+Coloured visual shapes are separate bodies without collision shapes, created only when
+something is rendered (:func:`add_visuals`), so a headless simulation never pays for them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from teseo_bullet.errors import WorldError
+from teseo_bullet.sim.robot import OBSTACLE_COLLISION_GROUP, ROBOT_COLLISION_GROUP
+
+if TYPE_CHECKING:
+    from teseo_bullet.world import Obstacle, World
+
+# Colours by obstacle kind (rendering only).
+KIND_RGBA = {
+    "wall": (0.82, 0.80, 0.76, 1.0),
+    "door_frame": (0.45, 0.30, 0.18, 1.0),
+    "furniture": (0.55, 0.42, 0.30, 1.0),
+    "box": (0.85, 0.55, 0.20, 1.0),
+}
+FLOOR_RGBA = (0.62, 0.64, 0.62, 1.0)
+
+
+@dataclass
+class Scene:
+    """The PyBullet side of a world."""
+
+    body: int  # the static compound body of all obstacles (-1 for a world without obstacles)
+    names: tuple[str, ...]  # obstacle names, in world (= compound child) order
+    visuals: bool = False  # whether the coloured visual bodies exist yet
+
+
+def _geometry(obstacle: Obstacle) -> tuple[str, list[float], float, float]:
+    if obstacle.shape == "box":
+        return "box", [0.5 * obstacle.size[0], 0.5 * obstacle.size[1], 0.5 * obstacle.height], 0.0, 0.0
+    if obstacle.shape == "cylinder":
+        return "cylinder", [0.0, 0.0, 0.0], 0.5 * obstacle.size[0], obstacle.height
+    raise WorldError(f"obstacle {obstacle.name!r}.shape: unknown shape {obstacle.shape!r} (known: box, cylinder)")
+
+
+def build_scene(client, world: World) -> Scene:
+    """Create the static compound body of ``world``'s obstacles in ``client``.
+
+    The body is put in collision group ``OBSTACLE_COLLISION_GROUP``, the one the range rays
+    test (see sensing.py); its mask holds that group too, because a ray carries it as its
+    own group, and the robot's group, so the robot collides with it.
+    """
+    import pybullet
+
+    if not world.obstacles:
+        return Scene(body=-1, names=())
+    kinds = {"box": pybullet.GEOM_BOX, "cylinder": pybullet.GEOM_CYLINDER}
+    types, half, radii, lengths, positions, orientations = [], [], [], [], [], []
+    for ob in world.obstacles:
+        shape, h, r, length = _geometry(ob)
+        types.append(kinds[shape])
+        half.append(h)
+        radii.append(r)
+        lengths.append(length)
+        positions.append([ob.center[0], ob.center[1], 0.5 * ob.height])
+        orientations.append(client.getQuaternionFromEuler([0.0, 0.0, ob.yaw]))
+    col = client.createCollisionShapeArray(shapeTypes=types, halfExtents=half, radii=radii, lengths=lengths,
+                                           collisionFramePositions=positions,
+                                           collisionFrameOrientations=orientations)
+    body = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col, baseVisualShapeIndex=-1,
+                                  basePosition=[0.0, 0.0, 0.0])
+    client.setCollisionFilterGroupMask(body, -1, OBSTACLE_COLLISION_GROUP,
+                                       OBSTACLE_COLLISION_GROUP | ROBOT_COLLISION_GROUP)
+    return Scene(body=body, names=tuple(ob.name for ob in world.obstacles))
+
+
+def add_visuals(client, world: World, scene: Scene, *, floor: bool = True) -> None:
+    """Coloured, collision-free copies of the obstacles (and the floor) for rendering; idempotent."""
+    import pybullet
+
+    if scene.visuals:
+        return
+    for ob in world.obstacles:
+        shape, h, r, length = _geometry(ob)
+        rgba = KIND_RGBA.get(ob.kind, (0.6, 0.6, 0.6, 1.0))
+        if shape == "box":
+            vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=h, rgbaColor=rgba)
+        else:
+            vis = client.createVisualShape(pybullet.GEOM_CYLINDER, radius=r, length=length, rgbaColor=rgba)
+        client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=vis,
+                               basePosition=[ob.center[0], ob.center[1], 0.5 * ob.height],
+                               baseOrientation=client.getQuaternionFromEuler([0.0, 0.0, ob.yaw]))
+    if floor:
+        xmin, ymin, xmax, ymax = world.bounds
+        half = [0.5 * (xmax - xmin) + 0.5, 0.5 * (ymax - ymin) + 0.5, 0.005]
+        vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=FLOOR_RGBA)
+        client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=vis,
+                               basePosition=[0.5 * (xmin + xmax), 0.5 * (ymin + ymax), -0.005])
+    scene.visuals = True
+
+
+def nearest_obstacle(world: World, x: float, y: float) -> str:
+    """Name of the obstacle nearest to the point (x, y) (for error messages); "" if none."""
+    if not world.obstacles:
+        return ""
+    p = np.array([[x, y]])
+    d = [float(ob.signed_distance(p)[0]) for ob in world.obstacles]
+    return world.obstacles[int(np.argmin(d))].name

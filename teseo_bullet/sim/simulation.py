@@ -1,0 +1,467 @@
+"""The simulated Nomad 200 in a world: place it, sense, move (SPEC sections 2-3).
+
+One decision step, :meth:`Simulation.move`, does what the real robot does:
+
+1. **Steer and turret** turn together, kinematically (the wheels sit inside the footprint
+   and the turret is a cylinder on its own axis, so neither sweeps new space); the clock
+   advances by the rest-to-rest time of the larger turn under the 45 deg/s rate cap and
+   the 30 deg/s^2 acceleration.
+2. **Translate** in PyBullet physics: the two prismatic joints (together the translate
+   motor) get velocity targets along the heading, with force limits mass x acceleration
+   split between the axes in proportion to the heading's components, so the joint motors
+   themselves produce the trapezoidal speed profile along a straight line; contacts stop
+   the robot, nothing teleports.
+3. **Emergency routine**, every ``check_substeps`` substeps (>= 10 Hz of simulated time):
+   if a range sensor facing the travel direction reads closer than the safety distance, or
+   a bumper is pressed, brake, then retract back along the path until clear (at most
+   ``max_retract``), in physics too.
+
+Only this module (and its siblings in ``sim/``) imports pybullet. Each Simulation owns one
+``BulletClient``, so several live in one process without interfering.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time as _time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from teseo_bullet._resources import urdf_path
+from teseo_bullet.errors import ConfigError, WorldError
+from teseo_bullet.sim import sensing
+from teseo_bullet.sim.config import SimConfig
+from teseo_bullet.sim.robot import Robot, rotation_time
+from teseo_bullet.sim.scene import add_visuals, build_scene, nearest_obstacle
+from teseo_bullet.sim.types import MotionOutcome, Pose, Readings, wrap_angle
+
+if TYPE_CHECKING:
+    from teseo_bullet.world import World
+
+HOLD_FORCE = 50.0  # N m, what holds the steer, turret and wheel joints still during translation (ours)
+_ENGINE_CALLS = ("stepSimulation", "rayTestBatch", "getContactPoints", "getJointStates", "setJointMotorControlArray",
+                 "setPhysicsEngineParameter", "resetJointState", "getClosestPoints", "performCollisionDetection",
+                 "getCameraImage")
+
+
+class EngineTimer:
+    """Accumulates the wall time spent inside PyBullet calls (for ``teseo-bullet bench sim``)."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.calls = 0
+
+    def wrap(self, fn):
+        """``fn`` timed into this accumulator."""
+        perf = _time.perf_counter
+
+        def timed(*args, **kwargs):
+            t0 = perf()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.seconds += perf() - t0
+                self.calls += 1
+
+        return timed
+
+
+class _Engine:
+    """The PyBullet calls of the hot paths, bound once to this simulation's client.
+
+    ``BulletClient.__getattr__`` builds a new ``functools.partial`` on every attribute
+    access; binding the few calls a decision step makes once removes that overhead.
+    """
+
+    def __init__(self, client) -> None:
+        import pybullet
+
+        self.client = client
+        for name in _ENGINE_CALLS:
+            setattr(self, name, functools.partial(getattr(pybullet, name), physicsClientId=client._client))
+
+    def instrument(self, timer: EngineTimer) -> None:
+        """Route every hot call through ``timer``."""
+        for name in _ENGINE_CALLS:
+            setattr(self, name, timer.wrap(getattr(self, name)))
+
+
+class Simulation:
+    """A Nomad 200 (``urdf/nomad200.urdf``) in a :class:`~teseo_bullet.world.World`, in PyBullet.
+
+    Args:
+        world: the obstacles (static bodies), bounds and start pose.
+        config: robot limits, sensing and motion parameters (:class:`SimConfig`).
+        gui: open PyBullet's GUI instead of the headless DIRECT connection.
+
+    Attributes:
+        time: simulated seconds since the last :meth:`reset`.
+        world, config, robot (:class:`~teseo_bullet.sim.robot.Robot`, with name->index maps).
+    """
+
+    def __init__(self, world: World, config: SimConfig = SimConfig(), *, gui: bool = False) -> None:
+        import pybullet
+        from pybullet_utils.bullet_client import BulletClient
+
+        if not isinstance(config, SimConfig):
+            raise ConfigError(f"Simulation config: expected a SimConfig, got {type(config).__name__}")
+        self.world = world
+        self.config = config
+        self.gui = gui
+        self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._engine = _Engine(self._client)
+        self._closed = False
+        c = self._client
+        m = config.motion
+        self._dt = m.dt
+        # One call of stepSimulation advances `n` substeps of exactly dt when numSubSteps = n
+        # and fixedTimeStep = n dt; with dt a power of two those products are exact in
+        # floating point, so Bullet never drops or carries a substep.
+        c.setPhysicsEngineParameter(fixedTimeStep=self._dt, numSubSteps=1, numSolverIterations=m.solver_iterations,
+                                    deterministicOverlappingPairs=1)
+        self._substeps_per_call = 1
+        self._command = (0.0, 0.0, 1.0, 1.0)
+        c.setGravity(0.0, 0.0, -9.81)
+        if gui:
+            c.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
+        self.scene = build_scene(c, world)
+        if gui:
+            add_visuals(c, world, self.scene, floor=config.floor)
+        path = Path(config.robot.urdf) if config.robot.urdf else urdf_path()
+        self.robot = Robot(c, path)
+        r = self.robot
+        self._jx, self._jy = r.joint["translate_x"], r.joint["translate_y"]
+        self._jsteer, self._jturret = r.joint["steer"], r.joint["turret"]
+        self._base = r.link["base_link"]
+        self._hold = [self._jsteer, self._jturret, *r.wheel_joints]
+        c.setJointMotorControlArray(r.body, self._hold, pybullet.VELOCITY_CONTROL,
+                                    targetVelocities=[0.0] * len(self._hold), forces=[HOLD_FORCE] * len(self._hold))
+        self._velocity_control = pybullet.VELOCITY_CONTROL
+        s = config.sensing
+        g = r.geometry
+        ir_plan = sensing.ring_plan(g.ir, np.zeros(1), s.ray_start_offset, s.ir_max_range)
+        sonar_plan = sensing.ring_plan(g.sonar, sensing.cone_offsets(s.sonar_cone, s.sonar_rays),
+                                       s.ray_start_offset, s.sonar_max_range)
+        self._n_ir = ir_plan.n_rays
+        self.sense_plan = sensing.concat(ir_plan, sonar_plan)
+        # The emergency routine only needs to know whether a facing sensor reads under the
+        # safety distance, so its rays end just past it (short rays are the cheapest). A
+        # sonar cannot read under its minimum range, so it only joins when that is smaller.
+        reach = m.safety_distance + m.retract_margin
+        guard = sensing.ring_plan(g.ir, np.zeros(1), s.ray_start_offset, min(reach, s.ir_max_range))
+        if s.sonar_min_range < m.safety_distance:
+            guard = sensing.concat(guard, sensing.ring_plan(g.sonar, sensing.cone_offsets(s.sonar_cone, s.sonar_rays),
+                                                            s.ray_start_offset, reach))
+        self._guard_plan = guard
+        self._guard_yaw = np.concatenate([g.ir.yaw, g.sonar.yaw])[: guard.n_sensors]
+        self.time = 0.0
+        x, y, heading = world.start
+        self.reset(Pose(x, y, heading), heading)
+
+    # ----------------------------------------------------------------------------- state
+    def reset(self, pose: Pose, turret: float) -> None:
+        """Place the robot at ``pose`` (steer = heading) with the turret at ``turret`` rad, at rest; time = 0.
+
+        Raises :class:`WorldError` if the robot would overlap an obstacle there.
+        """
+        for name, v in (("x", pose.x), ("y", pose.y), ("heading", pose.heading), ("turret", turret)):
+            if not math.isfinite(float(v)):
+                raise ConfigError(f"Simulation.reset: {name} must be finite, got {v!r}")
+        e, body = self._engine, self.robot.body
+        e.resetJointState(body, self._jx, float(pose.x), 0.0)
+        e.resetJointState(body, self._jy, float(pose.y), 0.0)
+        e.resetJointState(body, self._jsteer, wrap_angle(float(pose.heading)), 0.0)
+        e.resetJointState(body, self._jturret, wrap_angle(float(turret)), 0.0)
+        for j in self.robot.wheel_joints:
+            e.resetJointState(body, j, 0.0, 0.0)
+        self._set_velocity(0.0, 0.0, 1.0, 1.0)
+        e.performCollisionDetection()
+        self.time = 0.0
+        depth, name = self.penetration()
+        if depth < -0.005:
+            raise WorldError(f"{getattr(self.world, 'source', self.world.name)}: robot pose "
+                             f"({pose.x:.3f}, {pose.y:.3f}) overlaps obstacle {name!r} by {-depth:.3f} m")
+
+    def true_pose(self) -> Pose:
+        """The simulator's ground truth: base position and steer angle (= heading)."""
+        (x, _, _, _), (y, _, _, _), (h, _, _, _) = self._engine.getJointStates(
+            self.robot.body, [self._jx, self._jy, self._jsteer])
+        return Pose(float(x), float(y), float(h))
+
+    def turret_angle(self) -> float:
+        """World direction of the turret front (ir_00 / sonar_00), rad."""
+        return float(self._engine.getJointStates(self.robot.body, [self._jturret])[0][0])
+
+    def penetration(self) -> tuple[float, str]:
+        """Smallest signed distance (m) between the robot and the obstacles (< 0 = inside), with a name.
+
+        Only distances under 0.1 m are resolved; (0.1, "") when nothing is that close. The
+        name is that of the obstacle nearest to the robot's centre.
+        """
+        best = 0.1
+        if self.scene.body >= 0:
+            for pt in self._engine.getClosestPoints(self.robot.body, self.scene.body, 0.1) or ():
+                best = min(best, float(pt[8]))
+        if best >= 0.1:
+            return 0.1, ""
+        x, y, _ = self._xy_turret()
+        return best, nearest_obstacle(self.world, x, y)
+
+    # --------------------------------------------------------------------------- sensing
+    def sense(self, rng: np.random.Generator | None) -> Readings:
+        """All 32 range sensors in one ``rayTestBatch``, plus the bumpers; ``rng=None`` = noiseless."""
+        s = self.config.sensing
+        x, y, turret = self._xy_turret()
+        hits = sensing.cast(self.sense_plan, self._engine.rayTestBatch, x, y, turret)
+        n = self._n_ir
+        ir_hits = sensing.RayHits(hits.hit[:n], hits.distance[:n], hits.cos_incidence[:n])
+        sonar_hits = sensing.RayHits(hits.hit[n:], hits.distance[n:], hits.cos_incidence[n:])
+        ir = sensing.ir_readings(ir_hits, n, s.ir_max_range)
+        sonar = sensing.sonar_readings(sonar_hits, self.sense_plan.n_sensors - n, s.sonar_max_range,
+                                       s.specular_max_incidence)
+        ir, sonar = sensing.add_noise(ir, sonar, s, rng)
+        return Readings(ir=ir, sonar=sonar, bumpers=self._bumpers(x, y))
+
+    @property
+    def rays_per_sense(self) -> int:
+        """Rays cast by one :meth:`sense`."""
+        return self.sense_plan.n_rays
+
+    def _xy_turret(self) -> tuple[float, float, float]:
+        (x, _, _, _), (y, _, _, _), (t, _, _, _) = self._engine.getJointStates(
+            self.robot.body, [self._jx, self._jy, self._jturret])
+        return float(x), float(y), float(t)
+
+    def _bumpers(self, x: float, y: float) -> int:
+        s = self.config.sensing
+        contacts = self._engine.getContactPoints(bodyA=self.robot.body, linkIndexA=self._base) or ()
+        return sensing.bumper_mask(contacts, x, y, s.bumper_arcs, s.bumper_contact_tolerance)
+
+    # ---------------------------------------------------------------------------- motion
+    def move(self, steer_delta: float, turret_delta: float, distance: float) -> MotionOutcome:
+        """One decision step: steer and turn the turret (kinematic, concurrent), then translate in physics.
+
+        Args:
+            steer_delta: change of the steer angle (= heading), rad.
+            turret_delta: change of the turret angle, rad, done while steering.
+            distance: m to translate along the new heading (negative = backwards).
+        """
+        for name, v in (("steer_delta", steer_delta), ("turret_delta", turret_delta), ("distance", distance)):
+            if not math.isfinite(float(v)):
+                raise ValueError(f"Simulation.move: {name} must be finite, got {v!r}")
+        rc = self.config.robot
+        e, body = self._engine, self.robot.body
+        t0 = self.time
+        start = self.true_pose()
+        turret = self.turret_angle()
+        heading = wrap_angle(start.heading + float(steer_delta))
+        e.resetJointState(body, self._jsteer, heading, 0.0)
+        e.resetJointState(body, self._jturret, wrap_angle(turret + float(turret_delta)), 0.0)
+        self.time += max(rotation_time(float(steer_delta), rc.max_turn_rate, rc.max_turn_accel),
+                         rotation_time(float(turret_delta), rc.max_turn_rate, rc.max_turn_accel))
+        emergency, bumpers = False, 0
+        if float(distance) != 0.0:
+            emergency, bumpers = self._translate(heading, float(distance))
+        end = self.true_pose()
+        net = (end.x - start.x) * math.cos(heading) + (end.y - start.y) * math.sin(heading)
+        for j in self.robot.wheel_joints:  # the wheels roll with the distance (visual only)
+            e.resetJointState(body, j, wrap_angle(net / self.robot.geometry.wheel_radius), 0.0)
+        return MotionOutcome(distance=float(net), collision=bumpers != 0, emergency=emergency, bumpers=bumpers,
+                             elapsed=self.time - t0)
+
+    def _set_velocity(self, vx: float, vy: float, fx: float, fy: float) -> None:
+        """Velocity targets (m/s) and force limits (N) of the two prismatic joints."""
+        self._command = (vx, vy, fx, fy)
+        self._send_command()
+
+    def _send_command(self) -> None:
+        # PyBullet turns a force limit into an impulse limit with the *whole* step of one
+        # stepSimulation call (n substeps), then applies it at every substep; dividing by n
+        # makes the per-substep impulse force x dt, i.e. the force limit means what it says.
+        vx, vy, fx, fy = self._command
+        n = self._substeps_per_call
+        self._engine.setJointMotorControlArray(self.robot.body, [self._jx, self._jy], self._velocity_control,
+                                               targetVelocities=[vx, vy], forces=[fx / n, fy / n])
+
+    def _step(self, n: int) -> None:
+        """Advance the physics ``n`` substeps in one engine call."""
+        if n != self._substeps_per_call:
+            self._engine.setPhysicsEngineParameter(fixedTimeStep=n * self._dt, numSubSteps=n)
+            self._substeps_per_call = n
+            self._send_command()
+        self._engine.stepSimulation()
+        self.time += n * self._dt
+
+    def _forces(self, ux: float, uy: float) -> tuple[float, float]:
+        """Per-axis force limits: m a |u_axis|, so both axes reach their speeds together (a straight ramp)."""
+        a, floor = self.config.robot.max_accel, self.config.motion.minor_axis_force
+        big = max(abs(ux), abs(uy))
+        return (self.robot.mass_x * a * max(abs(ux), floor * big), self.robot.mass_y * a * max(abs(uy), floor * big))
+
+    def _profile(self, d: float, v_cap: float) -> tuple[int, int]:
+        """Substeps at the cruise target, then substeps of braking, to cover ``d`` m from rest to rest."""
+        a = self.config.robot.max_accel
+        if d >= v_cap * v_cap / a:  # trapezoid
+            t_drive, v_top = d / v_cap, v_cap  # accelerate + cruise = d / v - v / (2a) + v / (2a)
+        else:  # triangle: brake as soon as the peak speed is reached
+            v_top = math.sqrt(a * d)
+            t_drive = v_top / a
+        n_drive = max(1, round(t_drive / self._dt))
+        n_brake = math.ceil(v_top / (a * self._dt)) + 2  # + 2: let the motor settle to rest
+        return n_drive, n_brake
+
+    def _run(self, ux: float, uy: float, d: float, guard: np.ndarray | None) -> tuple[bool, int]:
+        """Drive ``d`` m along (ux, uy) in physics; with ``guard`` (the facing sensors) run the emergency checks.
+
+        Returns (stopped by a check, OR of the bumper masks seen at the checks).
+        """
+        v = self.config.robot.cruise_speed
+        fx, fy = self._forces(ux, uy)
+        n_drive, n_brake = self._profile(d, v)
+        check_every = self.config.motion.check_substeps
+        bumpers, since_check = 0, 0
+        if guard is not None:
+            tripped, mask, _ = self._check(guard)
+            bumpers |= mask
+            if tripped:
+                return True, bumpers
+        for target, n in ((v, n_drive), (0.0, n_brake)):
+            self._set_velocity(target * ux, target * uy, fx, fy)
+            while n > 0:
+                k = min(n, check_every - since_check)
+                self._step(k)
+                n -= k
+                since_check += k
+                if since_check == check_every:
+                    since_check = 0
+                    if guard is not None:
+                        tripped, mask, _ = self._check(guard)
+                        bumpers |= mask
+                        if tripped:
+                            return True, bumpers
+                    else:
+                        x, y, _ = self._xy_turret()
+                        mask = self._bumpers(x, y)
+                        bumpers |= mask
+                        if mask and target != 0.0 and self._contact_ahead(ux, uy):
+                            break  # retracting into something: stop here
+        return False, bumpers
+
+    def _contact_ahead(self, ux: float, uy: float) -> bool:
+        x, y, _ = self._xy_turret()
+        tol = self.config.sensing.bumper_contact_tolerance
+        for c in self._engine.getContactPoints(bodyA=self.robot.body, linkIndexA=self._base) or ():
+            if c[8] <= tol and (c[5][0] - x) * ux + (c[5][1] - y) * uy > 0.0:
+                return True
+        return False
+
+    def _facing(self, direction: float) -> np.ndarray:
+        """Boolean mask over the guard plan's sensors that face ``direction`` (world, rad)."""
+        rel = (self.turret_angle() + self._guard_yaw - direction + math.pi) % (2.0 * math.pi) - math.pi
+        return np.abs(rel) <= self.config.motion.front_half_angle + 1e-9
+
+    def _check(self, guard: sensing.RayPlan) -> tuple[bool, int, float]:
+        """The emergency check: (trip?, bumper mask, nearest facing reading in m, 0 for a contact)."""
+        m, s = self.config.motion, self.config.sensing
+        x, y, turret = self._xy_turret()
+        mask = self._bumpers(x, y)
+        nearest = math.inf
+        if guard.n_rays:
+            hits = sensing.cast(guard, self._engine.rayTestBatch, x, y, turret)
+            ok = hits.hit.copy()
+            sonar = guard.sensor >= self._n_ir
+            # A sonar neither hears its own lost (specular) echoes nor reads under its minimum range.
+            ok[sonar] &= (hits.cos_incidence[sonar] >= math.cos(s.specular_max_incidence) - 1e-12) & \
+                (hits.distance[sonar] >= s.sonar_min_range)
+            if ok.any():
+                nearest = float(hits.distance[ok].min())
+        if mask:
+            nearest = 0.0
+        return (nearest < m.safety_distance), mask, nearest
+
+    def _translate(self, heading: float, distance: float) -> tuple[bool, int]:
+        """Translate with the emergency routine; returns (emergency, bumper mask)."""
+        m = self.config.motion
+        direction = heading if distance > 0 else heading + math.pi
+        ux, uy = math.cos(direction), math.sin(direction)
+        guard = self._guard_plan.select(self._facing(direction))
+        emergency, bumpers = self._run(ux, uy, abs(distance), guard)
+        if not emergency:
+            return False, bumpers
+        # Brake at the acceleration limit (the motors already push that hard at most).
+        fx, fy = self._forces(ux, uy)
+        self._set_velocity(0.0, 0.0, fx, fy)
+        vx, vy = (st[1] for st in self._engine.getJointStates(self.robot.body, [self._jx, self._jy]))
+        speed = math.hypot(vx, vy)
+        self._step(math.ceil(speed / (self.config.robot.max_accel * self._dt)) + 2)
+        retracted = 0.0
+        for _ in range(4):  # retract until clear, in at most a few moves
+            tripped, mask, nearest = self._check(guard)
+            bumpers |= mask
+            if not tripped and nearest >= m.safety_distance:
+                break
+            need = m.safety_distance + m.retract_margin - nearest
+            step = min(need, m.max_retract - retracted)
+            if step < 1e-3:
+                break
+            x0, y0, _ = self._xy_turret()
+            _, mask = self._run(-ux, -uy, step, None)
+            bumpers |= mask
+            x1, y1, _ = self._xy_turret()
+            retracted += max(0.0, -((x1 - x0) * ux + (y1 - y0) * uy))
+        return True, bumpers
+
+    # ------------------------------------------------------------------------- rendering
+    def render_rgb(self, width: int, height: int, *, view: str = "follow") -> np.ndarray:
+        """A headless 3-D picture (TinyRenderer), (height, width, 3) uint8.
+
+        Views: ``"follow"`` (behind and above the robot, along its heading), ``"overview"``
+        (the whole world from above one corner), ``"top"`` (straight down on the world).
+        """
+        import pybullet
+
+        if not (isinstance(width, int) and isinstance(height, int) and 16 <= width <= 4096 and 16 <= height <= 4096):
+            raise ConfigError(f"render size: expected integers in [16, 4096], got {width}x{height}")
+        c = self._client
+        add_visuals(c, self.world, self.scene, floor=self.config.floor)
+        pose = self.true_pose()
+        xmin, ymin, xmax, ymax = self.world.bounds
+        cx, cy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
+        span = max(xmax - xmin, ymax - ymin)
+        aspect = width / height
+        if view == "follow":
+            eye = [pose.x - 2.2 * math.cos(pose.heading), pose.y - 2.2 * math.sin(pose.heading), 2.0]
+            target, up, fov = [pose.x + 0.8 * math.cos(pose.heading), pose.y + 0.8 * math.sin(pose.heading), 0.3], \
+                [0, 0, 1], 60.0
+        elif view == "overview":
+            eye, target, up, fov = [xmin - 0.15 * span, ymin - 0.35 * span, 0.55 * span], [cx, cy, 0.0], [0, 0, 1], 50.0
+        elif view == "top":
+            eye, target, up, fov = [cx, cy, 1.1 * span], [cx, cy, 0.0], [0, 1, 0], 55.0
+        else:
+            raise ConfigError(f"render view: unknown view {view!r} (known: follow, overview, top)")
+        vm = c.computeViewMatrix(eye, target, up)
+        pm = c.computeProjectionMatrixFOV(fov, aspect, 0.05, 100.0)
+        _, _, rgba, _, _ = self._engine.getCameraImage(width, height, vm, pm, renderer=pybullet.ER_TINY_RENDERER,
+                                                       shadow=0)
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+    def close(self) -> None:
+        """Disconnect this simulation's client (idempotent)."""
+        if not self._closed:
+            self._client.disconnect()
+            self._closed = True
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: the client may already be gone
+            pass
