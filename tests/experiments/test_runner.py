@@ -100,9 +100,11 @@ def test_loader_filters(small_dataset):
     # plain pandas and pyarrow read the folder as is: integer run, no Hive partitions
     allsteps = pd.read_parquet(small_dataset / "steps")
     assert allsteps["run"].dtype == np.int16 and len(allsteps) == len(full)
-    # one row group per trial
+    # a short run is one row group, with trial statistics for filtering
     f = pq.ParquetFile(small_dataset / "steps" / "run-000.parquet")
-    assert f.metadata.num_row_groups == SMALL_TRIALS
+    assert f.metadata.num_row_groups == 1
+    stats = f.metadata.row_group(0).column(STEPS_SCHEMA.names.index("trial")).statistics
+    assert (stats.min, stats.max) == (1, SMALL_TRIALS)
 
 
 def test_probe_grid(small_dataset):

@@ -13,7 +13,7 @@ import pytest
 from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.experiments.config import experiment_config, total_trials
 from teseo_bullet.experiments.recorder import Recorder
-from teseo_bullet.experiments.runner import _first_difference, normalise_zip
+from teseo_bullet.experiments.runner import _first_difference, normalise_zip, trial_row_groups
 from teseo_bullet.experiments.schema import SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
 from teseo_bullet.experiments.writer import TMP_PREFIX, atomic_write, parquet_bytes, remove_debris, sha256_bytes, write_row_groups
 
@@ -117,3 +117,11 @@ def test_first_difference():
     assert _first_difference({"a": {"b": [1, 2]}}, {"a": {"b": [1, 2]}}) is None
     assert _first_difference({"a": {"b": [1, 2]}}, {"a": {"b": [1, 3]}}) == "a.b.1"
     assert _first_difference({"a": 1}, {"a": 1, "c": 2}) == "c"
+
+
+def test_trial_row_groups_hold_whole_trials():
+    # trials start at rows 0, 10, 30, 35 of 50; groups of at most 30 rows
+    assert trial_row_groups([0, 10, 30, 35], 50, 30) == [(0, 30), (30, 50)]
+    assert trial_row_groups([0, 10, 30, 35], 50, 100) == [(0, 50)]
+    # a trial longer than the limit is a group of its own
+    assert trial_row_groups([0, 40, 45], 50, 30) == [(0, 40), (40, 50)]
