@@ -268,3 +268,31 @@ def test_occupied_out_and_mismatched_resume(small_copy, tmp_path, capsys):
     (other / "keep.txt").write_text("mine")
     _assert_refused(capsys, other, "run", "--overwrite", "--out", str(other), match="not a dataset")
     assert (other / "keep.txt").read_text() == "mine"
+
+
+def test_goal_change_phases_and_two_goal_probe(tmp_path):
+    out = tmp_path / "gc"
+    assert run_cli("run", "goal-change", "--runs", "1", "--trials", "1", "--max-steps", "12", "--workers", "1",
+                   "--quiet", "--out", str(out)) == 0
+    ds = Dataset(out)
+    trials = ds.trials()
+    assert trials["phase"].tolist() == ["learn"] + ["goal2"] * 5 + ["goal1"] * 3
+    assert trials["trial"].tolist() == list(range(1, 10))
+    office, goal2 = ds.world("office"), ds.world("office-goal2")
+    assert office.goal != goal2.goal
+    assert trials["world"].tolist() == [office.name] + [goal2.name] * 5 + [office.name] * 3
+    goals = trials[["goal_x", "goal_y"]].to_numpy()
+    np.testing.assert_allclose(goals[0], office.goal, atol=1e-6)
+    np.testing.assert_allclose(goals[1:6], np.tile(goal2.goal, (5, 1)), atol=1e-6)
+    np.testing.assert_allclose(goals[6:], np.tile(office.goal, (3, 1)), atol=1e-6)
+    # the learner carries over between phases: its size never shrinks
+    assert (np.diff(trials["n_exemplars"].to_numpy()) >= 0).all()
+    probe = ds.probe()
+    assert sorted(probe["goal_id"].unique().tolist()) == [0, 1]
+    for gid, goal in ((0, office.goal), (1, goal2.goal)):
+        block = probe[probe["goal_id"] == gid]
+        np.testing.assert_allclose(block[["goal_x", "goal_y"]].to_numpy(), np.tile(goal, (len(block), 1)), atol=1e-6)
+    # a trial filter on a column not asked for still applies
+    assert set(ds.steps(trials=[3], columns=["step"])["step"]) <= set(range(12))
+    assert len(ds.steps(trials=[3], columns=["step"])) == int(trials.loc[trials.trial == 3, "steps"].iloc[0])
+    assert run_cli("validate", str(out)) == 0
