@@ -10,6 +10,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from teseo_bullet.errors import TeseoError, WorldError
 from teseo_bullet.planning import free_mask, shortest_path
@@ -338,3 +340,23 @@ def test_every_free_point_of_the_builtins_is_reachable(builtins, name):
     free = free_mask(w, xs, ys)
     assert free.sum() > 1500
     np.testing.assert_array_equal(free_mask(w, xs, ys, reachable=True), free)
+
+
+_FINITE = {"allow_nan": False, "allow_infinity": False}
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.lists(st.tuples(st.floats(2.0, 8.0, **_FINITE), st.floats(2.0, 4.0, **_FINITE),
+                          st.floats(0.01, 1.5, **_FINITE), st.floats(0.01, 1.5, **_FINITE),
+                          st.floats(-720.0, 720.0, **_FINITE), st.booleans()), max_size=5),
+       st.floats(-360.0, 360.0, **_FINITE))
+def test_to_toml_round_trip_is_exact_for_any_numbers(obs, heading_deg):
+    blocks = []
+    for k, (x, y, sx, sy, yaw, cyl) in enumerate(obs):
+        shape = f'shape = "cylinder"\ndiameter = {sx!r}' if cyl else f"size = [{sx!r}, {sy!r}]\nyaw_deg = {yaw!r}"
+        blocks.append(f'[[obstacle]]\nname = "o{k}"\nkind = "box"\ncenter = [{x!r}, {y!r}]\n{shape}\n')
+    text = ('bounds = [0.0, 0.0, 10.0, 6.0]\n[start]\nx = 0.5\ny = 0.5\n'
+            f'heading_deg = {heading_deg!r}\n[goal]\nx = 9.5\ny = 5.5\n' + "".join(blocks))
+    w = load_world_text(text, "p")
+    back = load_world_text(w.to_toml(), "p")
+    assert back.obstacles == w.obstacles and back.start == w.start and back.goal == w.goal
