@@ -296,3 +296,10 @@ def test_goal_change_phases_and_two_goal_probe(tmp_path):
     assert set(ds.steps(trials=[3], columns=["step"])["step"]) <= set(range(12))
     assert len(ds.steps(trials=[3], columns=["step"])) == int(trials.loc[trials.trial == 3, "steps"].iloc[0])
     assert run_cli("validate", str(out)) == 0
+
+
+def test_missing_ray_names_the_install_command(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` fail as if not installed
+    out = tmp_path / "ds"
+    _assert_refused(capsys, out, "run", "--backend", "ray", "--out", str(out), match="pip install 'teseo-bullet[ray]'")
+    assert not out.exists()
