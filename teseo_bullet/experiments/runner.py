@@ -343,7 +343,11 @@ def plan_experiment(tree: TeseoConfig, out: str | Path, *, resume: bool = False,
             tables.pop(run, None)
             todo.append(run)
     need_probe = not (PROBE_PATH in files and _verify(out, PROBE_PATH, files[PROBE_PATH]))
-    manifest["versions"] = fresh_manifest["versions"]
+    # Resumed runs must encode exactly as the first ones did.
+    diff = _first_difference(manifest.get("versions"), fresh_manifest["versions"])
+    if diff:
+        raise DatasetError(f"--resume {out}: dataset was made with {diff} {manifest.get('versions', {}).get(diff)!r}, "
+                           f"this is {fresh_manifest['versions'].get(diff)!r}; use --overwrite to start again")
     return Plan(out, manifest, todo, need_probe, tables, False, False)
 
 
