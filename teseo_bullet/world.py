@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import hashlib
 import math
 import tomllib
@@ -122,9 +123,30 @@ class World:
         """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         d = np.full(len(pts), np.inf)
-        for ob in self.obstacles:
-            np.minimum(d, ob.signed_distance(pts), out=d)
+        box_c, box_half, box_cs, cyl_c, cyl_r = self._distance_arrays
+        if len(box_c):  # every box at once: (N, B) in the boxes' own frames
+            dx = pts[:, None, 0] - box_c[None, :, 0]
+            dy = pts[:, None, 1] - box_c[None, :, 1]
+            lx = np.abs(box_cs[:, 0] * dx + box_cs[:, 1] * dy) - box_half[:, 0]
+            ly = np.abs(-box_cs[:, 1] * dx + box_cs[:, 0] * dy) - box_half[:, 1]
+            sd = np.hypot(np.maximum(lx, 0.0), np.maximum(ly, 0.0)) + np.minimum(np.maximum(lx, ly), 0.0)
+            np.minimum(d, sd.min(axis=1), out=d)
+        if len(cyl_c):
+            sd = np.hypot(pts[:, None, 0] - cyl_c[None, :, 0], pts[:, None, 1] - cyl_c[None, :, 1]) - cyl_r
+            np.minimum(d, sd.min(axis=1), out=d)
         return d
+
+    @functools.cached_property
+    def _distance_arrays(self) -> tuple[np.ndarray, ...]:
+        # the obstacles as flat arrays, built once per World, for the vectorised distance
+        boxes = [o for o in self.obstacles if o.shape == "box"]
+        cyls = [o for o in self.obstacles if o.shape == "cylinder"]
+        box_c = np.array([o.center for o in boxes], dtype=float).reshape(-1, 2)
+        box_half = 0.5 * np.array([o.size for o in boxes], dtype=float).reshape(-1, 2)
+        box_cs = np.array([(math.cos(o.yaw), math.sin(o.yaw)) for o in boxes], dtype=float).reshape(-1, 2)
+        cyl_c = np.array([o.center for o in cyls], dtype=float).reshape(-1, 2)
+        cyl_r = 0.5 * np.array([o.size[0] for o in cyls], dtype=float)
+        return box_c, box_half, box_cs, cyl_c, cyl_r
 
     def region(self, name: str) -> tuple[float, float, float, float]:
         """The rectangle of region ``name``; a WorldError naming the known regions otherwise."""
