@@ -138,7 +138,8 @@ class Robot:
             raise ConfigError(f"RobotConfig.urdf: no such file {str(urdf)!r}")
         self.urdf = urdf
         self.geometry = read_geometry(urdf)
-        self.body = _quiet(lambda: client.loadURDF(str(urdf), useFixedBase=True, flags=pybullet.URDF_MERGE_FIXED_LINKS))
+        self.body = _quiet(lambda: client.loadURDF(str(urdf), useFixedBase=True,
+                                                       flags=pybullet.URDF_MERGE_FIXED_LINKS | pybullet.URDF_USE_INERTIA_FROM_FILE))
         self.joint: dict[str, int] = {}
         self.link: dict[str, int] = {}
         for i in range(client.getNumJoints(self.body)):
