@@ -216,10 +216,3 @@ def table1(ds: Any, *, robot_radius: float = 0.23) -> pd.DataFrame:
     with_eff = transforms.path_efficiency(trials, dataset_worlds(ds), robot_radius=robot_radius)
     steps = ds.steps(columns=["run", "trial", "min_range"])
     return transforms.table1(with_eff, steps, phase=learn_phase(trials))
-
-
-def shortest_learn_path(ds: Any, *, robot_radius: float = 0.23) -> float:
-    """The shortest collision-free path (m) from the start to the goal of the learning trials."""
-    trials = ds.trials()
-    learn = transforms.select_phase(trials, learn_phase(trials)).head(1)
-    return float(transforms.path_efficiency(learn, dataset_worlds(ds), robot_radius=robot_radius)["shortest_path"].iloc[0])

@@ -54,7 +54,7 @@ def table1_display(table: pd.DataFrame) -> pd.DataFrame:
     """Table 1 as strings, "mean (std)", ours beside the paper's."""
     rows = []
     for r in table.itertuples(index=False):
-        digits = 3 if r.metric in ("path_efficiency", "reflex_share", "mean_clearance", "min_clearance") else 2
+        digits = 3 if r.metric in ("path_efficiency", "reflex_share", "mean_clearance", "min_clearance", "shortest_path") else 2
         ours = f"{_fmt(r.mean, digits)} ({_fmt(r.std, digits)})"
         paper = "–" if math.isnan(r.paper_mean) else f"{_fmt(r.paper_mean)} ({_fmt(r.paper_std, 4)})"
         rows.append({"quantity": r.label, "ours: mean (std)": ours, "runs": str(r.n_runs), "paper: mean (std)": paper})
@@ -130,7 +130,8 @@ def build_report(
         add("Goal change", "goal_change.png", figures.phase_curves(ds))
 
     table = figures.table1(ds, robot_radius=robot_radius)
-    shortest = figures.shortest_learn_path(ds, robot_radius=robot_radius)
+    rows = table.set_index("metric")
+    shortest = float(rows.loc["shortest_path", "mean"]) if "shortest_path" in rows.index else float("nan")
     n_runs = int(table["n_runs"].max()) if len(table) else 0
     sections.append(
         Section(

@@ -36,6 +36,7 @@ METRIC_LABELS: dict[str, str] = {
     "reflex_share": "Reflex share",
     "path_length": "Path length (m)",
     "path_efficiency": "Path efficiency (path / shortest)",
+    "shortest_path": "Shortest collision-free path (m)",
     "mean_clearance": "Mean clearance (m)",
     "min_clearance": "Minimum clearance (m)",
 }
@@ -261,15 +262,15 @@ def table1(
 
     One row per quantity (``metric``) with ``mean``, ``std``, ``n_runs``, ``paper_mean`` and
     ``paper_std`` (``nan`` where the paper gives none). Rows beyond the paper are added when the
-    data has them: ``path_efficiency`` (if ``trials`` went through :func:`path_efficiency`),
-    ``path_length``, ``reflex_share``, ``mean_clearance`` (needs ``steps``) and ``min_clearance``.
+    data has them: ``path_efficiency`` and ``shortest_path`` (if ``trials`` went through
+    :func:`path_efficiency`), ``path_length``, ``reflex_share``, ``mean_clearance`` (needs ``steps``) and ``min_clearance``.
     """
     final = final_trials(trials, phase=phase)
     if steps is not None and len(final):
         clear = clearance(steps).drop(columns=["min_clearance"])
         final = final.merge(clear, on=["run", "trial"], how="left")
     rows = []
-    extra = ("path_efficiency", "path_length", "reflex_share", "mean_clearance", "min_clearance")
+    extra = ("path_efficiency", "path_length", "shortest_path", "reflex_share", "mean_clearance", "min_clearance")
     for metric in (*CURVE_METRICS, *extra):
         if metric not in final.columns:
             continue

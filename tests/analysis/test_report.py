@@ -22,7 +22,7 @@ def _check_figures(report, expected: set[str]) -> None:
     html = report.html.read_text(encoding="utf-8")
     for name, path in report.figures.items():
         data = path.read_bytes()
-        assert data.startswith(PNG_MAGIC) and len(data) > 5000, name
+        assert data.startswith(PNG_MAGIC) and len(data) > 2000, name
         assert f"]({path.name})" in md, name
     # the html is self-contained: one inline image per figure, no file reference
     assert html.count('src="data:image/png;base64,') == len(expected)
@@ -51,13 +51,14 @@ def test_report_builds_every_figure_and_table1(paper_dataset, tmp_path):
     shortest = shortest_path(world, world.start[:2], world.goal, robot_radius=0.23).length
     last = ds.trials().query("trial == 3")
     assert table.loc["path_efficiency", "mean"] == pytest.approx((last["path_length"] / shortest).mean(), rel=1e-6)
+    assert table.loc["shortest_path", "mean"] == pytest.approx(shortest, rel=1e-6)  # trials store start/goal as float32
     assert (tmp_path / "out" / "table1.csv").is_file()
 
 
 def test_report_defaults_to_dataset_report_and_is_byte_identical_on_rerun(paper_dataset, tmp_path):
-    first = build_report(paper_dataset)
+    first = build_report(paper_dataset, dpi=50)
     assert first.out == paper_dataset / "report"
-    again = build_report(paper_dataset, tmp_path / "again")
+    again = build_report(paper_dataset, tmp_path / "again", dpi=50)
     for name, path in first.figures.items():
         assert path.read_bytes() == again.figures[name].read_bytes(), name
     assert first.markdown.read_text() == again.markdown.read_text()
@@ -65,10 +66,10 @@ def test_report_defaults_to_dataset_report_and_is_byte_identical_on_rerun(paper_
 
 def test_report_of_the_obstacle_and_goal_change_experiments(tmp_path):
     ob = write_synthetic_dataset(tmp_path / "ob", runs=1, phases=OBSTACLE_PHASES, phase_worlds={"obstacle": "office-box"})
-    report = build_report(ob)
+    report = build_report(ob, dpi=50)
     _check_figures(report, PAPER_FIGURES | {"obstacle", "obstacle_curves"})
     gc = write_synthetic_dataset(tmp_path / "gc", runs=2, phases=GOAL_CHANGE_PHASES, snapshots=False)
-    report = build_report(gc, run=1)
+    report = build_report(gc, run=1, dpi=50)
     _check_figures(report, {"trajectories", "learning_curves", "reflex_share", "goal_change"})
     assert any("snapshots" in n for n in report.notes)
     assert "## Left out" in report.markdown.read_text()
@@ -88,7 +89,7 @@ ds_path = write_synthetic_dataset(Path({str(tmp_path)!r}) / "ds", runs=1)
 ds = open_dataset(ds_path)
 sa = maps.situation_action_map(ds.controller(0, 3), ds.probe())
 plots.plot_situation_action_map(sa)
-build_report(ds_path)
+build_report(ds_path, dpi=40)
 print("pybullet" in sys.modules, "teseo_bullet.sim.simulation" in sys.modules)
 """
     root = Path(__file__).resolve().parents[2]
