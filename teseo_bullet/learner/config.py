@@ -62,6 +62,13 @@ class LearnerConfig:
     """Receptive-field width of an exemplar that belongs to no module (§6.3) (ours; None = k_d)."""
     d_max: float = math.inf
     """Upper bound on d_j when it grows on reward (ours; the paper sets none, so default ∞)."""
+    k_exp_at_zero: bool = False
+    """Whether c_j = 0 counts as 'divisible by k_exp' (ours: False). Read literally, 0 is divisible,
+    so a module that has just been rewarded would borrow another module's prototype; we read the
+    rule as exploration triggered every k_exp-th use without improvement, so c_j = 0 uses pa_j."""
+    zero_is_reward: bool = True
+    """Whether δ = 0 exactly adapts the module as a reward (ours: True, as β of eq. 6.5 treats
+    δ ≥ 0; a straight move to the goal, z = 0, inside one module is then not a failure)."""
     angle_unit_deg: float = 22.5
     """Unit (degrees) in which eqs. 6.7–6.8 measure l, μ and σ (ours). The chapter gives no unit;
     in degrees the actor would move μ by ~0.03° per reward, so we use one prototype spacing."""
@@ -92,6 +99,9 @@ class LearnerConfig:
         if not (isinstance(self.sigma_per_c_deg, (int, float)) and math.isfinite(self.sigma_per_c_deg)
                 and self.sigma_per_c_deg >= 0):
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
+        for name in ("k_exp_at_zero", "zero_is_reward"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
         if self.activation not in ACTIVATIONS:
             raise ConfigError(f"learner config: activation must be one of {ACTIVATIONS}, got {self.activation!r}")
         if self.growth_overlap not in OVERLAP_TESTS:

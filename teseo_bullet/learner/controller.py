@@ -270,17 +270,20 @@ class Controller:
         arr = np.asarray(x, dtype=np.float64)
         if arr.shape != (self._config.n_inputs,):
             raise ValueError(f"{name} must have shape ({self._config.n_inputs},), got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
+        if not math.isfinite(float(arr.sum())):  # one reduction catches NaN and infinity
             raise ValueError(f"{name} contains NaN or infinity")
         return arr
 
-    def _near(self, x: np.ndarray, extra: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    def _near(self, x: np.ndarray, extra: float) -> tuple[np.ndarray, np.ndarray]:
         """Exemplars with ‖x − v‖ < radius + extra, with their exact distances (index order)."""
         n = self._n_e
         if n == 0:
             return np.empty(0, dtype=np.int64), np.empty(0)
-        approx = self._sqnorm[:n] - 2.0 * (self._centres[:n] @ x) + float(x @ x)
-        limit = self._radius[:n] + extra
+        approx = self._centres[:n] @ x
+        approx *= -2.0
+        approx += self._sqnorm[:n]
+        approx += float(x @ x)
+        limit = self._radius[:n] + extra if extra else self._radius[:n]
         cand = np.flatnonzero(approx < limit * limit + _SCREEN_SLACK)
         diff = self._centres[cand] - x
         dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
@@ -305,12 +308,11 @@ class Controller:
     def _classify(self, x: np.ndarray, extra: float = 0.0):
         """Activations of exemplars near x and the most active one (−1 if none is active)."""
         cand, dist = self._near(x, extra)
-        act = self._activation(dist, self._radius[cand]) if cand.size else np.empty(0)
-        active = act > 0.0
-        if not np.any(active):
-            return cand, dist, act, active, -1
-        pos = np.flatnonzero(active)
-        return cand, dist, act, active, int(cand[pos[self._most_active(act[pos])]])
+        act = self._activation(dist, self._radius[cand])
+        pos = np.flatnonzero(act > 0.0)
+        if pos.size == 0:
+            return cand, dist, act, pos, -1
+        return cand, dist, act, pos, int(cand[pos[self._most_active(act[pos])]])
 
     # ------------------------------------------------------------------ decide
     def decide(self, x: Any, reflex_action_deg: float, reflex: str | None, b_estimate: float) -> Decision:
@@ -326,21 +328,24 @@ class Controller:
         cfg = self._config
         # Screen wide enough for growth's overlap test too (one pass serves both).
         extra = cfg.k_d if cfg.growth_overlap == "spheres" else 0.0
-        cand, dist, act, active, winner = self._classify(x, extra)
+        cand, dist, act, pos, winner = self._classify(x, extra)
         j = int(self._ex_module[winner]) if winner >= 0 else -1
         if j < 0:
             return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cand, dist, winner)
 
         # §4.2: the winner's active exemplars feed the output unit.
-        in_j = active & (self._ex_module[cand] == j)
-        members, a_j = cand[in_j], act[in_j]
+        active_ex = cand[pos]
+        active_mod = self._ex_module[active_ex]
+        in_j = active_mod == j
+        members, a_j = active_ex[in_j], act[pos[in_j]]
         # Prototype: pa_j unless c_j is divisible by k_exp; then the best-b activated module's.
-        if self._c[j] % cfg.k_exp != 0:
+        c_j = int(self._c[j])
+        if c_j % cfg.k_exp != 0 or (c_j == 0 and not cfg.k_exp_at_zero):
             pa_idx = int(self._pa[j])
         else:
-            mods = np.unique(self._ex_module[cand[active]])
-            mods = mods[mods >= 0]
-            best = int(mods[np.argmax(self._b[mods])])  # ties: lowest module id
+            mods = active_mod[active_mod >= 0]
+            b_mods = self._b[mods]
+            best = int(mods[b_mods == b_mods.max()].min())  # ties: lowest module id
             pa_idx = int(self._pa[best])
         pa_deg = wrap_deg(pa_idx * cfg.direction_step_deg)
         mu = float(self._weights[members] @ a_j)                       # eq. 6.1
@@ -454,7 +459,7 @@ class Controller:
                 self._weights[members] += unit * alpha * delta * eligibility            # eq. 6.7
             # σ = 0: l = μ, so eq. 6.8's numerator is 0; we take ε = 0 (its limit in mean).
             self._b[j] += beta * delta                                                  # eq. 6.5
-            if delta > 0.0:   # reward
+            if delta > 0.0 or (delta == 0.0 and cfg.zero_is_reward):   # reward
                 self._set_d(j, min(float(self._d[j]) + cfg.d_step, cfg.d_max))
                 self._c[j] = 0
                 self._pa[j] = self._closer_prototype(p.action_deg, int(self._pa[j]))

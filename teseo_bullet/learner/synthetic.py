@@ -1,0 +1,252 @@
+"""A synthetic navigation task in pure numpy: a fast smoke-test world for the learner.
+
+A disc robot moves in 0.25 m steps among axis-aligned rectangular obstacles in 2-D. Its 16
+IR-like and 16 sonar-like readings are analytic ray casts in the 16 goal-relative directions
+(index 0 towards the goal, then counter-clockwise), coded into the same 40-vector as the real
+task (``teseo_bullet.task.situation``); z and b̂ are the task's own (SPEC §5, §7). Simple
+subsumption reflexes — avoid collision, move to goal, track boundary with a Bug-style memory
+(SPEC §6) — take one of the 16 directions. There is no physics and no noise: a move that
+would touch an obstacle is stopped (the robot stays put, as after the emergency routine's
+retraction) and gets z = −3.
+
+The default world is a room with a cup-shaped obstacle open towards the start: heading
+straight for the goal leads into the cup, like the paper's dead end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from teseo_bullet.learner.controller import Controller, wrap_deg
+from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, reinforcement
+from teseo_bullet.task.situation import SituationConfig, situation
+
+N_DIRECTIONS = 16
+DIRECTION_STEP_DEG = 22.5
+
+
+def _default_boxes() -> tuple[tuple[float, float, float, float], ...]:
+    # (xmin, ymin, xmax, ymax), metres: a cup open towards the start (west), plus a block.
+    return (
+        (4.3, 1.4, 4.6, 4.6),   # the cup's back wall
+        (2.8, 4.3, 4.6, 4.6),   # its north arm
+        (2.8, 1.4, 4.6, 1.7),   # its south arm
+        (6.0, 0.0, 6.4, 1.6),   # a block by the south wall
+    )
+
+
+@dataclass(frozen=True)
+class SyntheticWorld:
+    """Geometry of the synthetic task (metres). The bounds are walls."""
+
+    bounds: tuple[float, float, float, float] = (0.0, 0.0, 8.0, 6.0)
+    boxes: tuple[tuple[float, float, float, float], ...] = field(default_factory=_default_boxes)
+    start: tuple[float, float] = (1.0, 3.0)
+    goal: tuple[float, float] = (7.2, 3.0)
+    robot_radius: float = 0.2
+    step_m: float = 0.25          # paper: one decision moves 0.25 m
+    goal_radius: float = 0.25     # SPEC §1
+    ir_max_m: float = 0.6         # paper: IR sees 0–0.6 m
+    sonar_max_m: float = 6.5      # paper: Polaroid 6500
+
+    def all_boxes(self) -> np.ndarray:
+        """(M, 4) obstacles including the four boundary walls (0.1 m thick, outside the bounds)."""
+        x0, y0, x1, y1 = self.bounds
+        t = 0.1
+        walls = [(x0 - t, y0 - t, x1 + t, y0), (x0 - t, y1, x1 + t, y1 + t),
+                 (x0 - t, y0, x0, y1), (x1, y0, x1 + t, y1)]
+        return np.array(list(self.boxes) + walls, dtype=np.float64)
+
+
+def ray_box_distances(origin: np.ndarray, directions: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Distance along each unit ray (K, 2) from ``origin`` to the nearest box (M, 4); inf if none.
+
+    Slab method, vectorised over rays × boxes; a ray starting inside a box gets 0.
+    """
+    o = np.asarray(origin, dtype=np.float64)
+    dx = directions[:, 0:1]
+    dy = directions[:, 1:2]
+    tiny = 1e-12  # a ray parallel to a slab: push the division to ±huge instead of inf/NaN
+    dx = np.where(np.abs(dx) < tiny, np.where(dx < 0, -tiny, tiny), dx)
+    dy = np.where(np.abs(dy) < tiny, np.where(dy < 0, -tiny, tiny), dy)
+    tx1 = (boxes[None, :, 0] - o[0]) / dx
+    tx2 = (boxes[None, :, 2] - o[0]) / dx
+    ty1 = (boxes[None, :, 1] - o[1]) / dy
+    ty2 = (boxes[None, :, 3] - o[1]) / dy
+    t_near = np.maximum(np.minimum(tx1, tx2), np.minimum(ty1, ty2))
+    t_far = np.minimum(np.maximum(tx1, tx2), np.maximum(ty1, ty2))
+    hit = (t_far >= np.maximum(t_near, 0.0))
+    t = np.where(hit, np.maximum(t_near, 0.0), np.inf)
+    return t.min(axis=1)
+
+
+@dataclass
+class SyntheticState:
+    """The robot's state in the synthetic world."""
+
+    position: np.ndarray
+    heading: float            # rad, world direction of the last move
+
+
+class SyntheticTask:
+    """The synthetic world with sensing, motion, reinforcement and the reflexes."""
+
+    def __init__(self, world: SyntheticWorld | None = None, *, reflex_margin_m: float = 0.25,
+                 avoid_distance_m: float = 0.2, track_range_m: float = 0.6,
+                 reinforcement_config: ReinforcementConfig | None = None) -> None:
+        self.world = SyntheticWorld() if world is None else world
+        self.reflex_margin_m = reflex_margin_m      # clearance the reflexes keep while moving
+        self.avoid_distance_m = avoid_distance_m    # closer than this, avoid-collision takes over
+        self.track_range_m = track_range_m          # no obstacle this near: the tracked boundary is lost
+        self.rcfg = ReinforcementConfig() if reinforcement_config is None else reinforcement_config
+        self.scfg = SituationConfig(ir_max_range_m=self.world.ir_max_m, sonar_max_range_m=self.world.sonar_max_m)
+        self._boxes = self.world.all_boxes()
+        r = self.world.robot_radius
+        # Obstacles grown by the robot radius: a centre outside them keeps the disc off the box.
+        self._grown = self._boxes + np.array([-r, -r, r, r])
+        self._offsets = np.deg2rad(np.arange(N_DIRECTIONS) * DIRECTION_STEP_DEG)
+        self.state = SyntheticState(np.array(self.world.start, dtype=np.float64), 0.0)
+        self._tracking = False
+        self._side = 1
+        self._hit_distance = math.inf
+
+    # ------------------------------------------------------------------ geometry
+    def goal_vector(self) -> tuple[float, float]:
+        """(distance, world direction in rad) from the robot to the goal."""
+        g = np.asarray(self.world.goal) - self.state.position
+        return float(math.hypot(g[0], g[1])), float(math.atan2(g[1], g[0]))
+
+    def _dirs(self) -> np.ndarray:
+        _, goal_dir = self.goal_vector()
+        angles = goal_dir + self._offsets
+        return np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+    def ranges(self) -> np.ndarray:
+        """(16,) distances from the robot's surface to the nearest obstacle in each goal-relative direction."""
+        d = ray_box_distances(self.state.position, self._dirs(), self._boxes) - self.world.robot_radius
+        return np.maximum(d, 0.0)
+
+    def sense(self) -> tuple[np.ndarray, dict[str, float]]:
+        """The 40-vector and what the reinforcement and b̂ need."""
+        r = self.ranges()
+        ir = np.minimum(r, self.world.ir_max_m)
+        sonar = np.minimum(r, self.world.sonar_max_m)
+        dist, _ = self.goal_vector()
+        x = situation(ir, sonar, dist, self.scfg)
+        return x, {"goal_distance": dist, "min_range": float(r.min()),
+                   "b_estimate": b_estimate(dist, float(x[16]), self.rcfg)}
+
+    # ------------------------------------------------------------------ episode
+    def reset(self) -> tuple[np.ndarray, dict[str, float]]:
+        """Back to the start; the reflexes' memory is cleared."""
+        self.state = SyntheticState(np.array(self.world.start, dtype=np.float64), self.goal_vector()[1])
+        self._tracking = False
+        self._hit_distance = math.inf
+        return self.sense()
+
+    def reached(self) -> bool:
+        return self.goal_vector()[0] <= self.world.goal_radius
+
+    def step(self, action_deg: float) -> tuple[np.ndarray, float, bool, dict[str, float]]:
+        """Move 0.25 m towards ``action_deg`` (relative to the goal); return (x, z, reached, info)."""
+        _, goal_dir = self.goal_vector()
+        heading = goal_dir + math.radians(action_deg)
+        u = np.array([[math.cos(heading), math.sin(heading)]])
+        free = float(ray_box_distances(self.state.position, u, self._grown)[0])
+        collided = free < self.world.step_m
+        if not collided:
+            self.state = SyntheticState(self.state.position + self.world.step_m * u[0], heading)
+        x, info = self.sense()
+        z = reinforcement(action_deg, info["min_range"], collided, False, self.rcfg)
+        info["collision"] = float(collided)
+        return x, z, self.reached(), info
+
+    # ------------------------------------------------------------------ reflexes
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """(K,) distance from the robot's surface to the nearest obstacle, robot centred at each point (K, 2)."""
+        b = self._boxes
+        dx = np.maximum(np.maximum(b[None, :, 0] - points[:, 0:1], points[:, 0:1] - b[None, :, 2]), 0.0)
+        dy = np.maximum(np.maximum(b[None, :, 1] - points[:, 1:2], points[:, 1:2] - b[None, :, 3]), 0.0)
+        return np.hypot(dx, dy).min(axis=1) - self.world.robot_radius
+
+    def reflex(self) -> tuple[float, str]:
+        """The subsumption reflexes (SPEC §6): (action_deg, behaviour name)."""
+        pos = self.state.position
+        dist, goal_dir = self.goal_vector()
+        dirs = self._dirs()
+        step = self.world.step_m
+        free = ray_box_distances(pos, dirs, self._grown)            # the disc's free travel
+        after = self.clearance(pos[None, :] + step * dirs)          # clearance after each move
+        movable = free >= step
+        safe = movable & (after >= self.reflex_margin_m)
+        r = self.ranges()
+        # 1. Avoid collision: too near something, or nowhere safe to go: the roomiest move.
+        if r.min() < self.avoid_distance_m or not np.any(safe):
+            k = int(np.argmax(np.where(movable, after, -np.inf)))
+            self._tracking = False
+            return wrap_deg(k * DIRECTION_STEP_DEG), "avoid_collision"
+        # A boundary is only tracked while there is one: after the network has carried the robot
+        # away from it, circling in open space would be a loop, so the memory is dropped.
+        if self._tracking and r.min() > self.track_range_m:
+            self._tracking = False
+        # 2. Move to goal: the way to the goal is free, and (while tracking) we are closer than at the hit point.
+        reach = dist <= self.world.step_m
+        if (safe[0] or reach) and (not self._tracking or dist < self._hit_distance - 1e-9):
+            self._tracking = False
+            return 0.0, "move_to_goal"
+        # 3. Track the boundary, keeping the obstacle on one side (Bug-style memory).
+        if not self._tracking:
+            self._tracking = True
+            self._hit_distance = dist
+            left = next((i for i in range(1, 9) if safe[i % 16]), 99)
+            right = next((i for i in range(1, 9) if safe[(-i) % 16]), 99)
+            self._side = 1 if left <= right else -1
+            start = 0
+        else:
+            rel = math.degrees(self.state.heading - goal_dir)
+            start = int(round(rel / DIRECTION_STEP_DEG)) - self._side * 4   # 90° towards the obstacle
+        for i in range(N_DIRECTIONS):
+            k = (start + self._side * i) % N_DIRECTIONS
+            if safe[k]:
+                return wrap_deg(k * DIRECTION_STEP_DEG), "track_boundary"
+        return wrap_deg(int(np.argmax(free)) * DIRECTION_STEP_DEG), "track_boundary"
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    steps: int
+    reached: bool
+    total_reinforcement: float
+    reflex_steps: int
+    collisions: int
+
+
+def run_trial(controller: Controller, task: SyntheticTask, max_steps: int = 300) -> TrialResult:
+    """One trial: decide → step → learn until the goal or ``max_steps``; then ``end_trial``."""
+    x, info = task.reset()
+    total = 0.0
+    reflex_steps = collisions = 0
+    reached = False
+    steps = 0
+    for steps in range(1, max_steps + 1):
+        reflex_deg, behaviour = task.reflex()
+        d = controller.decide(x, reflex_deg, behaviour, info["b_estimate"])
+        x, z, reached, info = task.step(d.action_deg)
+        controller.learn(z, x, info["b_estimate"])
+        total += z
+        reflex_steps += d.source == "reflex"
+        collisions += bool(info["collision"])
+        if reached:
+            break
+    controller.end_trial(reached)
+    return TrialResult(steps, reached, total, reflex_steps, collisions)
+
+
+def run(controller: Controller, n_trials: int = 15, *, task: SyntheticTask | None = None,
+        max_steps: int = 300) -> list[TrialResult]:
+    """A run: ``n_trials`` trials from the same start with one learner that keeps learning."""
+    task = SyntheticTask() if task is None else task
+    return [run_trial(controller, task, max_steps) for _ in range(n_trials)]
