@@ -48,15 +48,38 @@ def _map_axes(ax: Axes, world: Any | None, title: str | None = None) -> None:
         ax.set_title(title, fontsize=10)
 
 
-def _map_figure(n_panels: int, world: Any | None) -> tuple[Figure, list[Axes]]:
-    width, height = PANEL_SIZE
+def _map_figure(n_panels: int, world: Any | None, *, panel_width: float = 5.5) -> tuple[Figure, list[Axes]]:
+    """A figure of ``n_panels`` maps: one row up to three, then rows of two; unused axes hidden."""
+    cols = n_panels if n_panels <= 3 else 2
+    rows = -(-n_panels // cols)
+    aspect = 0.75
     if world is not None:
         xmin, ymin, xmax, ymax = world.bounds
         aspect = (ymax - ymin) / max(xmax - xmin, 1e-9)
-        height = min(max(width * aspect + 0.8, 2.5), 8.0)
-    fig = Figure(figsize=(width * n_panels, height), layout="constrained")
-    axes = fig.subplots(1, n_panels, squeeze=False)[0]
-    return fig, list(axes)
+    height = min(max(panel_width * aspect + 0.9, 2.5), 9.0)
+    fig = Figure(figsize=(panel_width * cols + 1.6, height * rows), layout="constrained")
+    axes = list(fig.subplots(rows, cols, squeeze=False).ravel())
+    for ax in axes[n_panels:]:
+        ax.set_visible(False)
+    return fig, axes[:n_panels]
+
+
+def _points_per_metre(ax: Axes, world: Any | None) -> float:
+    """Roughly how many typographic points one metre spans on ``ax`` (for marker sizes)."""
+    if world is None:
+        return 8.0
+    xmin, _, xmax, _ = world.bounds
+    fig_w_in = ax.figure.get_figwidth()
+    n_cols = ax.get_subplotspec().get_gridspec().ncols
+    axis_in = 0.8 * fig_w_in / n_cols
+    return 72.0 * axis_in / max(xmax - xmin, 1e-9)
+
+
+def probe_spacing(x: np.ndarray, y: np.ndarray) -> float:
+    """The probe grid's step (m): the smallest gap between distinct coordinates (0.25 if unknown)."""
+    gaps = [np.diff(np.unique(np.round(np.asarray(v, dtype=np.float64), 6))) for v in (x, y)]
+    gaps = np.concatenate([g[g > 1e-6] for g in gaps])
+    return float(gaps.min()) if gaps.size else 0.25
 
 
 def _figure_legend(fig: Figure, ax: Axes) -> None:
@@ -152,18 +175,20 @@ def plot_situation_action_map(sa_map: pd.DataFrame, world: Any | None = None, *,
 
     ``sa_map`` is :func:`~teseo_bullet.analysis.maps.situation_action_map`.
     """
-    fig, (ax,) = _map_figure(1, world)
+    fig, (ax,) = _map_figure(1, world, panel_width=10.0)
     _map_axes(ax, world, title or "Situation-action map")
     net = sa_map[~sa_map["reflex"].astype(bool)]
     ref = sa_map[sa_map["reflex"].astype(bool)]
-    ax.plot(sa_map["x"], sa_map["y"], "o", ms=2.5, mfc="none", color="0.55", lw=0, zorder=3)
+    step = probe_spacing(sa_map["x"], sa_map["y"])
+    # the paper's little circles mark every probe location; arrows are 0.8 of the grid step long
+    ax.plot(sa_map["x"], sa_map["y"], "o", ms=2.0, mfc="none", mew=0.5, color="0.45", lw=0, zorder=3)
     if len(net):
         ax.quiver(
             net["x"], net["y"], net["u"], net["v"], color=NETWORK_COLOUR, angles="xy", scale_units="xy",
-            scale=1 / 0.2, width=0.004, zorder=4, label=f"network move ({len(net)})",
+            scale=1.0 / (0.8 * step), width=0.0022, headwidth=4, zorder=4, label=f"network move ({len(net)})",
         )
     if len(ref):
-        ax.plot(ref["x"], ref["y"], "o", ms=5, color=REFLEX_COLOUR, alpha=0.7, lw=0, zorder=4, label=f"reflexes act ({len(ref)})")
+        ax.plot(ref["x"], ref["y"], "o", ms=3.0, color=REFLEX_COLOUR, alpha=0.8, lw=0, zorder=4, label=f"reflexes act ({len(ref)})")
     _figure_legend(fig, ax)
     return fig
 
@@ -181,7 +206,10 @@ def plot_module_territories(territories: pd.DataFrame, world: Any | None = None)
         n_mod = len(np.unique(modules[modules >= 0]))
         _map_axes(ax, world, f"after trial {label}: {n_mod} module(s) win somewhere")
         colours = [module_colour(int(m)) for m in modules]
-        ax.scatter(t["x"], t["y"], c=colours, s=28, marker="s", linewidths=0, zorder=3)
+        step = probe_spacing(t["x"], t["y"])
+        # squares about one grid step wide: the map reads as areas, not dots
+        side_pt = 0.9 * step * _points_per_metre(ax, world)
+        ax.scatter(t["x"], t["y"], c=colours, s=side_pt**2, marker="s", linewidths=0, zorder=3)
     return fig
 
 

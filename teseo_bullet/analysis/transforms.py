@@ -222,7 +222,8 @@ def path_efficiency(
     ``worlds`` is either one World (used for every trial) or a mapping from the trials' ``world``
     name to a World (a name with no entry gives ``nan``). The shortest path runs from the trial's
     start to its goal, for a disc of ``robot_radius``; it is computed once per distinct
-    (world, start, goal). The ratio is ≥ 1 for a detour, and may dip just below 1 because a trial
+    (world, start, goal). Trials that did not reach the goal (``reached`` False) get ``nan``
+    efficiency (their ``shortest_path`` is still filled in). The ratio is ≥ 1 for a detour, and may dip just below 1 because a trial
     ends as soon as the robot is within the goal radius. ``planner`` replaces
     :func:`shortest_path_length` (called as ``planner(world, start, goal, robot_radius=...)``),
     e.g. to test without the grid planner; ``cell`` (m) is the grid planner's step.
@@ -247,7 +248,10 @@ def path_efficiency(
         lengths[i] = cache[key]
     out["shortest_path"] = lengths
     with np.errstate(divide="ignore", invalid="ignore"):
-        out["path_efficiency"] = out["path_length"].to_numpy(np.float64) / lengths
+        ratio = out["path_length"].to_numpy(np.float64) / lengths
+    if "reached" in out.columns:  # a path that stopped short of the goal says nothing about efficiency
+        ratio = np.where(out["reached"].to_numpy(bool), ratio, np.nan)
+    out["path_efficiency"] = ratio
     return out
 
 

@@ -157,6 +157,11 @@ def test_path_efficiency_divides_by_one_plan_per_distinct_route():
     np.testing.assert_allclose(out["shortest_path"].to_numpy()[:3], [4.0, 4.0, 2.0])
     np.testing.assert_allclose(out["path_efficiency"].to_numpy()[:3], [1.25, 1.0, 1.5])
     assert math.isnan(out["path_efficiency"].iloc[3])
+    # a trial that did not reach the goal has no efficiency
+    unreached = T.path_efficiency(trials.assign(reached=[True, False, True, True]), {"a": "world-a", "b": "world-b"},
+                                  planner=planner)
+    assert unreached["shortest_path"].iloc[1] == 4.0 and math.isnan(unreached["path_efficiency"].iloc[1])
+    assert unreached["path_efficiency"].iloc[0] == 1.25
     table = T.table1(out.assign(run=[0, 0, 1, 2], trial=[1, 2, 1, 1], phase="learn", steps=1)).set_index("metric")
     # final trials: run 0 trial 2 (1.0), run 1 (1.5); run 2 has none
     assert table.loc["path_efficiency", "mean"] == pytest.approx(1.25)
