@@ -23,7 +23,6 @@ REFLEX_COLOUR = "#ff7f0e"
 COLLISION_COLOUR = "#d62728"
 EMERGENCY_COLOUR = "#9467bd"
 PAPER_COLOUR = "#2ca02c"
-PANEL_SIZE = (4.6, 3.8)  # inches per map panel
 
 
 def module_colour(module: int) -> tuple[float, float, float]:
