@@ -24,12 +24,19 @@ N_RING = 16  # sensors per ring (paper)
 REQUIRED_JOINTS = ("translate_x", "translate_y", "steer", "turret")
 REQUIRED_LINKS = ("base_link", "turret_link", "steer_link")
 WHEEL_JOINTS = ("wheel_0_axle", "wheel_1_axle", "wheel_2_axle")
-# Collision groups, set explicitly (PyBullet's defaults put static bodies in group 2):
-# obstacles collide with the robot only, the robot with everything but itself, and rays
-# are cast with mask OBSTACLE_COLLISION_GROUP so they never test the robot.
-OBSTACLE_COLLISION_GROUP = 1
+# Collision groups, set explicitly (PyBullet's defaults put static bodies in group 2).
+# Measured behaviour of rayTestBatch(collisionFilterMask=m): a body is *reported* only if
+# its group shares a bit with m, but it is *tested* (the costly narrow phase) whenever its
+# mask shares a bit with m. A robot whose mask holds the rays' bit costs ~7x more per batch,
+# its rays starting on its own surface. So the rays use RAY_GROUP, the obstacles carry that
+# bit in their group, and the robot's group and mask both leave it out; the robot and the
+# obstacles still collide through OBSTACLE_BIT and ROBOT_COLLISION_GROUP.
+RAY_GROUP = 1
+OBSTACLE_BIT = 2
 ROBOT_COLLISION_GROUP = 4
-ALL_GROUPS = 0xFFFF
+OBSTACLE_COLLISION_GROUP = RAY_GROUP | OBSTACLE_BIT
+OBSTACLE_MASK = RAY_GROUP | ROBOT_COLLISION_GROUP  # obstacles meet rays and the robot
+ROBOT_MASK = OBSTACLE_BIT  # the robot meets obstacles only, and is never tested by a ray
 
 
 @dataclass(frozen=True)
@@ -160,10 +167,9 @@ class Robot:
         self.mass_x = sum(mass.values())
         self.mass_y = self.mass_x - mass[self.joint["translate_x"]]
         for i in self.links:
-            # Own collision group: obstacles still collide with the robot, but rays cast
-            # with mask OBSTACLE_COLLISION_GROUP never test it (see sensing.py).
-            client.setCollisionFilterGroupMask(self.body, i, ROBOT_COLLISION_GROUP,
-                                               ALL_GROUPS & ~ROBOT_COLLISION_GROUP)
+            # Own collision group: obstacles still collide with the robot, but the range
+            # rays (RAY_GROUP) never test it (see sensing.py).
+            client.setCollisionFilterGroupMask(self.body, i, ROBOT_COLLISION_GROUP, ROBOT_MASK)
             client.changeDynamics(self.body, i, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0)
 
 

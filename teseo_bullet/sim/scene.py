@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from teseo_bullet.errors import WorldError
-from teseo_bullet.sim.robot import OBSTACLE_COLLISION_GROUP, ROBOT_COLLISION_GROUP
+from teseo_bullet.sim.robot import OBSTACLE_COLLISION_GROUP, OBSTACLE_MASK
 
 if TYPE_CHECKING:
     from teseo_bullet.world import Obstacle, World
@@ -51,9 +51,8 @@ def _geometry(obstacle: Obstacle) -> tuple[str, list[float], float, float]:
 def build_scene(client, world: World) -> Scene:
     """Create the static compound body of ``world``'s obstacles in ``client``.
 
-    The body is put in collision group ``OBSTACLE_COLLISION_GROUP``, the one the range rays
-    test (see sensing.py); its mask holds that group too, because a ray carries it as its
-    own group, and the robot's group, so the robot collides with it.
+    The body is put in collision group ``OBSTACLE_COLLISION_GROUP`` with a mask holding the
+    rays' group and the robot's, so both the range rays and the robot meet it (see robot.py).
     """
     import pybullet
 
@@ -74,8 +73,7 @@ def build_scene(client, world: World) -> Scene:
                                            collisionFrameOrientations=orientations)
     body = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col, baseVisualShapeIndex=-1,
                                   basePosition=[0.0, 0.0, 0.0])
-    client.setCollisionFilterGroupMask(body, -1, OBSTACLE_COLLISION_GROUP,
-                                       OBSTACLE_COLLISION_GROUP | ROBOT_COLLISION_GROUP)
+    client.setCollisionFilterGroupMask(body, -1, OBSTACLE_COLLISION_GROUP, OBSTACLE_MASK)
     return Scene(body=body, names=tuple(ob.name for ob in world.obstacles))
 
 

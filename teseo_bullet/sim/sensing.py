@@ -11,11 +11,11 @@ all in one batch, and reduces the hits to one reading per sensor:
   lost, as a specular echo that bounces away; the sonar reads the nearest surviving return
   in its cone, or its maximum range if none survives.
 
-Distances are measured from the sensor, i.e. from the robot's surface. Rays are cast with a
-collision-filter mask that excludes the robot's own links (its collision group is
-``ROBOT_COLLISION_GROUP``), so they can start at the sensor itself: nothing of the robot is
-ever tested, which both avoids hitting the robot and keeps a batch at its cheapest (PyBullet
-is ~10x slower per ray for rays starting within the robot's collision margin).
+Distances are measured from the sensor, i.e. from the robot's surface. Rays are cast in the
+collision group ``RAY_GROUP``, which the robot's collision mask leaves out (robot.py), so the
+robot's own links are never tested: rays can start at the sensor itself without hitting the
+robot, and a batch stays at its cheapest (rays starting within the robot's collision margin
+cost PyBullet ~10x more per ray when the robot is tested).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from teseo_bullet.sim.config import SensingConfig
-from teseo_bullet.sim.robot import OBSTACLE_COLLISION_GROUP, SensorRing
+from teseo_bullet.sim.robot import RAY_GROUP, SensorRing
 
 RayTestBatch = Callable[..., Sequence[tuple]]
 
@@ -56,9 +56,15 @@ class RayPlan:
         ang = self.direction + turret
         ux, uy = np.cos(ang), np.sin(ang)
         end = self.start + self.length
-        starts = np.column_stack([ox + ux * self.start, oy + uy * self.start, self.z])
-        ends = np.column_stack([ox + ux * end, oy + uy * end, self.z])
-        return starts, ends, np.column_stack([ux, uy])
+        starts = np.empty((ox.shape[0], 3))
+        ends = np.empty((ox.shape[0], 3))
+        starts[:, 0] = ox + ux * self.start
+        starts[:, 1] = oy + uy * self.start
+        starts[:, 2] = self.z
+        ends[:, 0] = ox + ux * end
+        ends[:, 1] = oy + uy * end
+        ends[:, 2] = self.z
+        return starts, ends, np.stack([ux, uy], axis=1)
 
     def select(self, sensors: np.ndarray) -> RayPlan:
         """The sub-plan of the rays of the given sensor indices (a boolean mask over sensors)."""
@@ -102,7 +108,7 @@ class RayHits:
 def cast(plan: RayPlan, ray_test_batch: RayTestBatch, x: float, y: float, turret: float) -> RayHits:
     """Cast every ray of ``plan`` in ONE ``rayTestBatch`` call for the robot at (x, y, turret)."""
     starts, ends, unit = plan.segments(x, y, turret)
-    results = ray_test_batch(starts.tolist(), ends.tolist(), collisionFilterMask=OBSTACLE_COLLISION_GROUP)
+    results = ray_test_batch(starts.tolist(), ends.tolist(), collisionFilterMask=RAY_GROUP)
     n = plan.n_rays
     body = np.fromiter((r[0] for r in results), dtype=np.int64, count=n)
     fraction = np.fromiter((r[2] for r in results), dtype=np.float64, count=n)
@@ -164,3 +170,46 @@ def bumper_mask(contacts: Sequence[tuple], x: float, y: float, n_arcs: int, tole
         arc = int(np.floor((np.arctan2(py, px) + 0.5 * width) / width)) % n_arcs
         mask |= 1 << arc
     return mask
+
+
+class GuardRays:
+    """The emergency routine's rays: the facing sensors' rays, fixed relative to the robot for one translation.
+
+    The turret does not turn while the base translates, so the rays' offsets from the base
+    centre are computed once per translation; each check (>= 10 Hz) then only adds the base
+    position in plain Python, which for the handful of facing rays is several times cheaper
+    than the general numpy path.
+    """
+
+    def __init__(self, plan: RayPlan, turret: float, sonar_from: int, cfg: SensingConfig) -> None:
+        starts, ends, unit = plan.segments(0.0, 0.0, turret)
+        self.starts = [tuple(p) for p in starts.tolist()]
+        self.ends = [tuple(p) for p in ends.tolist()]
+        self.unit = [tuple(u) for u in unit.tolist()]
+        self.begin = plan.start.tolist()
+        self.length = plan.length.tolist()
+        self.is_sonar = (plan.sensor >= sonar_from).tolist()
+        self.cos_max = float(np.cos(cfg.specular_max_incidence)) - 1e-12
+        self.sonar_min = cfg.sonar_min_range
+
+    @property
+    def n_rays(self) -> int:
+        """Rays per check."""
+        return len(self.starts)
+
+    def nearest(self, ray_test_batch: RayTestBatch, x: float, y: float) -> float:
+        """Nearest reading (m) of the facing sensors, as their own reduction would give it; inf if none."""
+        if not self.starts:
+            return float("inf")
+        results = ray_test_batch([(x + a, y + b, z) for a, b, z in self.starts],
+                                 [(x + a, y + b, z) for a, b, z in self.ends],
+                                 collisionFilterMask=RAY_GROUP)
+        best = float("inf")
+        for r, begin, length, sonar, (ux, uy) in zip(results, self.begin, self.length, self.is_sonar, self.unit):
+            if r[0] < 0:
+                continue
+            d = begin + r[2] * length
+            if sonar and (d < self.sonar_min or -(ux * r[4][0] + uy * r[4][1]) < self.cos_max):
+                continue  # a sonar neither reads under its minimum range nor hears a specular loss
+            best = min(best, d)
+        return best

@@ -51,20 +51,35 @@ class EngineTimer:
     """Accumulates the wall time spent inside PyBullet calls (for ``teseo-bullet bench sim``)."""
 
     def __init__(self) -> None:
-        self.seconds = 0.0
-        self.calls = 0
+        self.by_name: dict[str, list[float]] = {}  # call name -> [seconds, calls]
 
-    def wrap(self, fn):
-        """``fn`` timed into this accumulator."""
+    @property
+    def seconds(self) -> float:
+        """Total seconds inside the engine."""
+        return sum(v[0] for v in self.by_name.values())
+
+    @property
+    def calls(self) -> int:
+        """Total engine calls."""
+        return int(sum(v[1] for v in self.by_name.values()))
+
+    def clear(self) -> None:
+        """Forget everything measured so far."""
+        for v in self.by_name.values():
+            v[0] = v[1] = 0.0
+
+    def wrap(self, name: str, fn):
+        """``fn`` timed into this accumulator under ``name``."""
         perf = _time.perf_counter
+        slot = self.by_name.setdefault(name, [0.0, 0.0])
 
         def timed(*args, **kwargs):
             t0 = perf()
             try:
                 return fn(*args, **kwargs)
             finally:
-                self.seconds += perf() - t0
-                self.calls += 1
+                slot[0] += perf() - t0
+                slot[1] += 1
 
         return timed
 
@@ -86,7 +101,7 @@ class _Engine:
     def instrument(self, timer: EngineTimer) -> None:
         """Route every hot call through ``timer``."""
         for name in _ENGINE_CALLS:
-            setattr(self, name, timer.wrap(getattr(self, name)))
+            setattr(self, name, timer.wrap(name, getattr(self, name)))
 
 
 class Simulation:
@@ -313,7 +328,7 @@ class Simulation:
         n_brake = math.ceil(v_top / (a * self._dt)) + 2  # + 2: let the motor settle to rest
         return n_drive, n_brake
 
-    def _run(self, ux: float, uy: float, d: float, guard: np.ndarray | None) -> tuple[bool, int]:
+    def _run(self, ux: float, uy: float, d: float, guard: sensing.GuardRays | None) -> tuple[bool, int]:
         """Drive ``d`` m along (ux, uy) in physics; with ``guard`` (the facing sensors) run the emergency checks.
 
         Returns (stopped by a check, OR of the bumper masks seen at the checks).
@@ -358,36 +373,26 @@ class Simulation:
                 return True
         return False
 
-    def _facing(self, direction: float) -> np.ndarray:
+    def _facing(self, direction: float, turret: float) -> np.ndarray:
         """Boolean mask over the guard plan's sensors that face ``direction`` (world, rad)."""
-        rel = (self.turret_angle() + self._guard_yaw - direction + math.pi) % (2.0 * math.pi) - math.pi
+        rel = (turret + self._guard_yaw - direction + math.pi) % (2.0 * math.pi) - math.pi
         return np.abs(rel) <= self.config.motion.front_half_angle + 1e-9
 
-    def _check(self, guard: sensing.RayPlan) -> tuple[bool, int, float]:
+    def _check(self, guard: sensing.GuardRays) -> tuple[bool, int, float]:
         """The emergency check: (trip?, bumper mask, nearest facing reading in m, 0 for a contact)."""
-        m, s = self.config.motion, self.config.sensing
-        x, y, turret = self._xy_turret()
+        (x, _, _, _), (y, _, _, _) = self._engine.getJointStates(self.robot.body, [self._jx, self._jy])
         mask = self._bumpers(x, y)
-        nearest = math.inf
-        if guard.n_rays:
-            hits = sensing.cast(guard, self._engine.rayTestBatch, x, y, turret)
-            ok = hits.hit.copy()
-            sonar = guard.sensor >= self._n_ir
-            # A sonar neither hears its own lost (specular) echoes nor reads under its minimum range.
-            ok[sonar] &= (hits.cos_incidence[sonar] >= math.cos(s.specular_max_incidence) - 1e-12) & \
-                (hits.distance[sonar] >= s.sonar_min_range)
-            if ok.any():
-                nearest = float(hits.distance[ok].min())
-        if mask:
-            nearest = 0.0
-        return (nearest < m.safety_distance), mask, nearest
+        nearest = 0.0 if mask else guard.nearest(self._engine.rayTestBatch, x, y)
+        return (nearest < self.config.motion.safety_distance), mask, nearest
 
     def _translate(self, heading: float, distance: float) -> tuple[bool, int]:
         """Translate with the emergency routine; returns (emergency, bumper mask)."""
         m = self.config.motion
         direction = heading if distance > 0 else heading + math.pi
         ux, uy = math.cos(direction), math.sin(direction)
-        guard = self._guard_plan.select(self._facing(direction))
+        turret = self.turret_angle()
+        guard = sensing.GuardRays(self._guard_plan.select(self._facing(direction, turret)), turret, self._n_ir,
+                                  self.config.sensing)
         emergency, bumpers = self._run(ux, uy, abs(distance), guard)
         if not emergency:
             return False, bumpers

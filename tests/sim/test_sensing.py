@@ -166,3 +166,20 @@ def test_sonar_reduction_and_noise() -> None:
 def test_cone_offsets() -> None:
     assert np.allclose(np.degrees(sensing.cone_offsets(math.radians(25), 5)), [-12.5, -6.25, 0, 6.25, 12.5])
     assert sensing.cone_offsets(math.radians(25), 1).tolist() == [0.0]
+
+
+def test_rays_skip_the_robot_but_the_robot_still_collides() -> None:
+    # A ray cast from the robot's centre outwards must pass through the robot's own body and
+    # report the wall beyond; the robot overlapping the wall must produce a contact.
+    import pybullet
+
+    from teseo_bullet.sim.robot import RAY_GROUP
+
+    touching = wall("w", 0.5, -2.0, 0.5, 2.0)  # face at x = 0.45
+    with Simulation(single_wall_world([touching])) as sim:
+        sim.reset(Pose(0.223, 0.0, 0.0), 0.0)  # 3 mm overlap: allowed by reset, a contact
+        hit = sim._engine.rayTestBatch([[0.0 + 0.223, 0.0, 0.67]], [[2.0, 0.0, 0.67]], collisionFilterMask=RAY_GROUP)[0]
+        assert hit[0] == sim.scene.body and hit[3][0] == pytest.approx(0.45, abs=1e-6)
+        assert sim.sense(None).bumpers == 1
+        assert sim._engine.getContactPoints(bodyA=sim.robot.body, linkIndexA=sim.robot.link["base_link"])
+        assert pybullet.isConnected(physicsClientId=sim._client._client)
