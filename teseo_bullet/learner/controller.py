@@ -314,6 +314,14 @@ class Controller:
             return cand, dist, act, pos, -1
         return cand, dist, act, pos, int(cand[pos[self._most_active(act[pos])]])
 
+    def activations(self, x: Any) -> np.ndarray:
+        """(n_exemplars,) activation a_jk ∈ [0, 1] of every exemplar for situation x (no side effects)."""
+        x = self._check_x(x, "x")
+        out = np.zeros(self._n_e)
+        cand, dist = self._near(x, 0.0)
+        out[cand] = self._activation(dist, self._radius[cand])
+        return out
+
     # ------------------------------------------------------------------ decide
     def decide(self, x: Any, reflex_action_deg: float, reflex: str | None, b_estimate: float) -> Decision:
         """Choose the action for situation ``x`` (§4, §6.1).

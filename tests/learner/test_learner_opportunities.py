@@ -1,0 +1,234 @@
+"""The four learning opportunities (§6.1–6.4) change exactly what the chapter says."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from teseo_bullet.learner import Controller
+from tests.learner.helpers import FAR, build, config
+
+
+# --------------------------------------------------------------------- 6.1 / 5.2 growth
+def test_first_situation_founds_a_module_with_the_papers_initial_values():
+    ctl = Controller(config(), np.random.default_rng(0))
+    d = ctl.decide([0.2, 0.3], 67.5, "track_boundary", -4.25)
+    assert (d.source, d.module, d.reflex, d.action_deg, d.prototype_deg) == ("reflex", -1, "track_boundary",
+                                                                            67.5, 67.5)
+    assert d.exploration_deg == 0.0 and np.isnan(d.mu) and np.isnan(d.sigma) and np.isnan(d.l)
+    assert d.b_value == -4.25
+    t = ctl.tables()
+    np.testing.assert_array_equal(t["modules"]["b"], [-4.25])
+    np.testing.assert_array_equal(t["modules"]["d"], [0.4])        # k_d
+    np.testing.assert_array_equal(t["modules"]["c"], [0])
+    np.testing.assert_array_equal(t["modules"]["pa_deg"], [67.5])  # the reflex
+    np.testing.assert_array_equal(t["exemplars"]["centre"], [[0.2, 0.3]])
+    np.testing.assert_array_equal(t["exemplars"]["weight"], [0.0])
+    np.testing.assert_array_equal(t["exemplars"]["module"], [0])
+
+
+def one_module(pa=0.0, d=0.5):
+    return build([[0.0, 0.0]], [0], [3.0], b=[-1.0], d=[d], c=[2], pa_deg=[pa])
+
+
+@pytest.mark.parametrize("x, reflex_deg, joins", [
+    ([0.85, 0.0], 0.0, True),      # ‖x − v‖ = 0.85 < k_d + d_j = 0.9 and reflex = pa: joins
+    ([0.85, 0.0], 22.5, False),    # overlaps but another action: new module
+    ([0.95, 0.0], 0.0, False),     # same action but no overlap: new module
+])
+def test_growth_joins_only_when_fields_overlap_and_reflex_equals_prototype(x, reflex_deg, joins):
+    ctl = one_module()
+    d = ctl.decide(x, reflex_deg, "move_to_goal", -2.5)
+    assert d.source == "reflex" and ctl.n_exemplars == 2
+    if joins:
+        assert ctl.n_modules == 1 and ctl.exemplar_module[1] == 0
+        assert ctl.radius[1] == 0.5 and d.b_value == -1.0       # the module's width and value
+        np.testing.assert_array_equal(ctl.c, [2])               # the joined module is otherwise untouched
+    else:
+        assert ctl.n_modules == 2 and ctl.exemplar_module[1] == 1
+        assert (ctl.b[1], ctl.d[1], ctl.c[1], ctl.pa_deg[1]) == (-2.5, 0.4, 0, reflex_deg)
+        assert d.b_value == -2.5
+    assert ctl.weights[1] == 0.0
+
+
+def test_centre_overlap_test_is_stricter():
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.5], c=[0], pa_deg=[0.0], growth_overlap="centre")
+    ctl.decide([0.85, 0.0], 0.0, None, -2.0)   # 0.85 ≥ d_j: under 'centre' it does not overlap
+    assert ctl.n_modules == 2
+
+
+def test_growth_joins_the_module_of_the_nearest_qualifying_exemplar():
+    ctl = build([[0.0, 0.0], [1.5, 0.0]], [0, 1], [0.0, 0.0], b=[-1.0, -1.0], d=[0.4, 0.4], c=[0, 0],
+                pa_deg=[0.0, 0.0])
+    ctl.decide([0.7, 0.0], 0.0, None, -2.0)    # 0.7 from module 0, 0.8 from module 1: both overlap
+    assert ctl.exemplar_module[2] == 0
+
+
+def test_reflex_step_updates_b_of_the_module_growth_chose():
+    ctl = one_module()
+    ctl.decide([0.85, 0.0], 22.5, "track_boundary", -2.5)      # founds module 1 with b = −2.5
+    lr = ctl.learn(-0.4, FAR, -2.0)
+    delta = -0.4 + (-2.0) - (-2.5)                               # 0.1
+    assert lr.opportunity == "unexperienced" and lr.module == 1
+    assert lr.td_error == pytest.approx(delta)
+    assert ctl.b[1] == pytest.approx(-2.5 + 0.75 * delta)
+    assert ctl.b[0] == -1.0 and ctl.weights[0] == 3.0 and ctl.c[0] == 2   # nothing else learns
+    np.testing.assert_array_equal(ctl.centres, [[0.0, 0.0], [0.85, 0.0]])
+
+
+# --------------------------------------------------------------------- 6.2 within expectations
+def network_step(ctl, x, z, b_next, reflex_deg=0.0):
+    d = ctl.decide(x, reflex_deg, None, -9.0)
+    return d, ctl.learn(z, FAR, b_next)
+
+
+def test_reward_widens_resets_counter_and_moves_prototype_when_closer_to_another():
+    ctl = build([[0.0, 0.0]], [0], [20.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0])
+    d, lr = network_step(ctl, [0.0, 0.0], -0.1, -0.5)          # δ = −0.1 − 0.5 + 1 = 0.4 > 0
+    assert d.action_deg == 20.0 and lr.opportunity == "within" and lr.td_error > 0
+    assert ctl.d[0] == pytest.approx(0.5) and ctl.c[0] == 0
+    assert ctl.pa_deg[0] == 22.5                               # 20° is closer to 22.5° than to 0°
+    assert ctl.radius[0] == pytest.approx(0.5)                 # exemplars follow their module's width
+
+
+def test_reward_keeps_prototype_when_action_is_nearest_to_it():
+    ctl = build([[0.0, 0.0]], [0], [11.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0])
+    network_step(ctl, [0.0, 0.0], -0.1, -0.5)
+    assert ctl.pa_deg[0] == 0.0
+
+
+def test_reward_resets_a_positive_counter():
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[4], pa_deg=[0.0])
+    network_step(ctl, [0.0, 0.0], 0.0, 0.0)
+    assert ctl.c[0] == 0
+
+
+def test_reward_width_is_capped_by_d_max():
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.45], c=[0], pa_deg=[0.0], d_max=0.5)
+    network_step(ctl, [0.0, 0.0], 0.0, 0.0)
+    assert ctl.d[0] == 0.5
+
+
+def test_penalty_counts_and_narrows_down_to_half_k_d():
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.45], c=[0], pa_deg=[0.0])
+    widths = []
+    for _ in range(4):
+        _, lr = network_step(ctl, [0.0, 0.0], -0.2, -1.0)      # δ = −0.2 + b_next − b_j, small and < 0
+        assert lr.opportunity == "within" and lr.td_error < 0
+        widths.append(float(ctl.d[0]))
+    np.testing.assert_allclose(widths, [0.35, 0.25, 0.2, 0.2])  # floor k_d/2 = 0.2
+    assert ctl.c[0] == 4
+    assert ctl.pa_deg[0] == 0.0
+
+
+# --------------------------------------------------------------------- 6.3 rather badly
+def test_rather_badly_narrows_and_leaves_an_unassigned_exemplar_then_growth_assigns_it():
+    ctl = build([[0.0, 0.0]], [0], [4.0], b=[-1.0], d=[0.4], c=[1], pa_deg=[0.0])
+    x = np.array([0.1, 0.0])
+    before_w, before_b, before_c = ctl.weights.copy(), ctl.b.copy(), ctl.c.copy()
+    d = ctl.decide(x, 90.0, None, -9.0)
+    lr = ctl.learn(-2.0, FAR, -1.0)                            # δ = −2 < k_z = −0.5
+    assert d.module == 0 and lr.opportunity == "badly"
+    assert ctl.d[0] == pytest.approx(0.3)
+    np.testing.assert_array_equal(ctl.weights[:1], before_w)   # no weight, value or counter change
+    np.testing.assert_array_equal(ctl.b, before_b)
+    np.testing.assert_array_equal(ctl.c, before_c)
+    np.testing.assert_array_equal(ctl.centres[0], [0.0, 0.0])  # no tuning
+    assert ctl.n_exemplars == 2 and ctl.exemplar_module[1] == -1
+    np.testing.assert_array_equal(ctl.centres[1], x)
+    assert ctl.weights[1] == 0.0 and ctl.radius[1] == 0.4      # u_radius = k_d
+    # A similar situation: e_u is the most active exemplar, so the reflexes act ...
+    d2 = ctl.decide([0.12, 0.0], 90.0, "avoid_collision", -1.7)
+    assert d2.source == "reflex" and d2.reflex == "avoid_collision"
+    # ... and growth assigns e_u itself (no new exemplar) — here to a new module (90° ≠ pa_0).
+    assert ctl.n_exemplars == 2 and ctl.n_modules == 2
+    assert ctl.exemplar_module[1] == 1
+    assert (ctl.b[1], ctl.d[1], ctl.c[1], ctl.pa_deg[1]) == (-1.7, 0.4, 0, 90.0)
+    ctl.learn(-0.1, FAR, -1.7)
+    # From now on the situation belongs to the new module.
+    assert ctl.decide([0.12, 0.0], 0.0, None, -1.0).module == 1
+
+
+def test_unassigned_exemplar_joins_an_overlapping_module_with_the_same_prototype():
+    ctl = build([[0.0, 0.0], [0.6, 0.0]], [0, 1], [0.0, 0.0], b=[-1.0, -3.0], d=[0.4, 0.4], c=[1, 0],
+                pa_deg=[0.0, 45.0])
+    ctl.decide([0.1, 0.0], 0.0, None, -9.0)
+    ctl.learn(-2.0, FAR, -1.0)                                 # badly: e_u at (0.1, 0)
+    ctl.decide([0.1, 0.0], 45.0, "track_boundary", -2.0)       # reflex 45° = pa_1, and e_u overlaps module 1
+    assert ctl.exemplar_module[2] == 1 and ctl.n_modules == 2 and ctl.radius[2] == 0.4
+
+
+# --------------------------------------------------------------------- 6.4 goal reached
+def two_module_path():
+    ctl = build([[0.0, 0.0], [1.0, 0.0]], [0, 1], [20.0, 0.0], b=[-1.0, -0.9], d=[0.4, 0.4], c=[0, 0],
+                pa_deg=[0.0, 0.0])
+    assert ctl.decide([0.0, 0.0], 0.0, None, -9.0).action_deg == 20.0
+    lr1 = ctl.learn(-0.2, [1.0, 0.0], -9.0)         # δ = −0.2 − 0.9 + 1 = −0.1: penalty
+    assert ctl.decide([1.0, 0.0], 0.0, None, -9.0).action_deg == 0.0
+    lr2 = ctl.learn(-0.1, FAR, -0.2)                # δ = −0.1 − 0.2 + 0.9 = 0.6: reward
+    assert (lr1.opportunity, lr2.opportunity) == ("within", "within")
+    return ctl
+
+
+def test_goal_replay_runs_backwards_from_the_goal():
+    ctl = two_module_path()
+    b0 = -1.0 + 0.075 * -0.1                         # −1.0075 after the online step
+    b1 = -0.9 + 0.75 * 0.6                           # −0.45
+    assert ctl.b[0] == pytest.approx(b0) and ctl.b[1] == pytest.approx(b1)
+    assert ctl.pa_deg[0] == 0.0                      # a penalty does not move the prototype
+    j, alpha, z = ctl.path()
+    np.testing.assert_array_equal(j, [0, 1])
+    np.testing.assert_array_equal(alpha, [20.0, 0.0])
+    np.testing.assert_array_equal(z, [-0.2, -0.1])
+    ctl.end_trial(True)
+    # Last step first: δ = z + 0 (goal) − b_1.
+    d1 = -0.1 + 0.0 - b1                             # 0.35
+    b1_new = b1 + 0.75 * d1
+    # Then the first step, with the *replayed* b_1 (forward order would use −0.45).
+    d0 = -0.2 + b1_new - b0                          # 0.62
+    assert ctl.b[1] == pytest.approx(b1_new, abs=1e-12)
+    assert ctl.b[0] == pytest.approx(b0 + 0.75 * d0, abs=1e-12)
+    assert ctl.pa_deg[0] == 22.5                     # δ ≥ k_z and α = 20° is closer to 22.5°
+    assert ctl.pa_deg[1] == 0.0
+    assert ctl.path_length == 0
+
+
+def test_goal_replay_updates_prototype_before_value():
+    # One step with replay δ = −0.5035 < k_z: the prototype must not move. Had b been replayed
+    # first, δ recomputed with the new b would be −0.4657 ≥ k_z and pa would move to 22.5°.
+    ctl = build([[0.0, 0.0]], [0], [20.0], b=[0.3], d=[0.4], c=[0], pa_deg=[0.0])
+    ctl.decide([0.0, 0.0], 0.0, None, -9.0)
+    ctl.learn(-0.22, FAR, 0.3)                       # online δ = −0.22: penalty, b = 0.2835
+    b = 0.3 + 0.075 * -0.22
+    assert ctl.b[0] == pytest.approx(b)
+    ctl.end_trial(True)
+    delta = -0.22 + 0.0 - b
+    assert delta < -0.5 < (1 - 0.075) * delta
+    assert ctl.pa_deg[0] == 0.0
+    assert ctl.b[0] == pytest.approx(b + 0.075 * delta, abs=1e-12)
+
+
+def test_no_replay_when_the_goal_is_not_reached():
+    ctl = two_module_path()
+    b, pa = ctl.b.copy(), ctl.pa_deg.copy()
+    ctl.end_trial(False)
+    np.testing.assert_array_equal(ctl.b, b)
+    np.testing.assert_array_equal(ctl.pa_deg, pa)
+    assert ctl.path_length == 0
+
+
+def test_call_order_is_enforced():
+    ctl = one_module()
+    with pytest.raises(RuntimeError):
+        ctl.learn(0.0, FAR, 0.0)
+    ctl.decide([0.0, 0.0], 0.0, None, -1.0)
+    with pytest.raises(RuntimeError):
+        ctl.decide([0.0, 0.0], 0.0, None, -1.0)
+
+
+def test_reflex_direction_must_be_one_of_the_sixteen():
+    ctl = Controller(config(), np.random.default_rng(0))
+    with pytest.raises(ValueError, match="prototypical directions"):
+        ctl.decide([0.0, 0.0], 10.0, "move_to_goal", -1.0)
+    ctl.decide([0.0, 0.0], 180.0, "move_to_goal", -1.0)      # 180° is the direction −180°
+    assert ctl.pa_deg[0] == -180.0
