@@ -83,13 +83,19 @@ def add_visuals(client, world: World, scene: Scene, *, floor: bool = True) -> No
 
     if scene.visuals:
         return
-    for ob in world.obstacles:
+    for k, ob in enumerate(world.obstacles):
         shape, h, r, length = _geometry(ob)
         rgba = KIND_RGBA.get(ob.kind, (0.6, 0.6, 0.6, 1.0))
+        # Obstacles that touch or overlap share faces, which the renderer draws as speckles
+        # (z-fighting); growing each visual copy by a distinct fraction of a millimetre
+        # separates the faces. Visual only: the collision shapes are exact.
+        grow = 0.0004 * (k + 1)
         if shape == "box":
-            vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=h, rgbaColor=rgba)
+            vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=[h[0] + grow, h[1] + grow, h[2] + grow],
+                                           rgbaColor=rgba)
         else:
-            vis = client.createVisualShape(pybullet.GEOM_CYLINDER, radius=r, length=length, rgbaColor=rgba)
+            vis = client.createVisualShape(pybullet.GEOM_CYLINDER, radius=r + grow, length=length + 2 * grow,
+                                           rgbaColor=rgba)
         client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=vis,
                                basePosition=[ob.center[0], ob.center[1], 0.5 * ob.height],
                                baseOrientation=client.getQuaternionFromEuler([0.0, 0.0, ob.yaw]))

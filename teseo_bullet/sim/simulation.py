@@ -437,12 +437,12 @@ class Simulation:
         cx, cy = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
         span = max(xmax - xmin, ymax - ymin)
         aspect = width / height
-        if view == "follow":
-            eye = [pose.x - 2.2 * math.cos(pose.heading), pose.y - 2.2 * math.sin(pose.heading), 2.0]
-            target, up, fov = [pose.x + 0.8 * math.cos(pose.heading), pose.y + 0.8 * math.sin(pose.heading), 0.3], \
-                [0, 0, 1], 60.0
-        elif view == "overview":
-            eye, target, up, fov = [xmin - 0.15 * span, ymin - 0.35 * span, 0.55 * span], [cx, cy, 0.0], [0, 0, 1], 50.0
+        if view == "follow":  # behind and above the robot, looking past it along its heading
+            ch, sh = math.cos(pose.heading), math.sin(pose.heading)
+            eye = [pose.x - 1.8 * ch, pose.y - 1.8 * sh, 2.6]
+            target, up, fov = [pose.x + 1.2 * ch, pose.y + 1.2 * sh, 0.0], [0, 0, 1], 60.0
+        elif view == "overview":  # the whole world, obliquely from beyond its south-west corner
+            eye, target, up, fov = [xmin + 0.1 * span, ymin - 0.45 * span, 0.75 * span], [cx, cy, 0.0], [0, 0, 1], 45.0
         elif view == "top":
             eye, target, up, fov = [cx, cy, 1.1 * span], [cx, cy, 0.0], [0, 1, 0], 55.0
         else:
