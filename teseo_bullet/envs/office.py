@@ -34,7 +34,12 @@ class OfficeEnvConfig:
 
     Attributes:
         sim: the simulated robot, sensing and motion (see ``docs/robot.md``).
-        odometry: dead-reckoning noise at scale 1 (the env's ``odometry_noise`` scales it).
+        odometry: dead-reckoning noise at scale 1 (the env's ``odometry_noise`` scales it). Ours:
+            1 % of each step's distance and 0.05° of heading per step. The heading error is a
+            random walk whose lateral effect grows as n^1.5: at the sim's own default of 0.5° a
+            step, a 75-step trial ends ≈ 0.8 m (1σ) from where odometry believes it is, more
+            than the 0.25 m goal radius, and the robot circles a goal it cannot reach; at 0.05°
+            it is ≈ 0.08 m.
         reinforcement: z and b̂ (SPEC §5, §7).
         reflexes: the reflexes' geometry and thresholds (SPEC §6, see ``docs/env.md``).
         goal_decay_m: the goal coding's length scale, g = exp(−d / goal_decay_m) (ours: 3 m);
@@ -45,7 +50,7 @@ class OfficeEnvConfig:
     """
 
     sim: SimConfig = field(default_factory=SimConfig)
-    odometry: OdometryConfig = field(default_factory=OdometryConfig)
+    odometry: OdometryConfig = field(default_factory=lambda: OdometryConfig(distance_noise_rel=0.01, heading_noise_deg=0.05))
     reinforcement: ReinforcementConfig = field(default_factory=ReinforcementConfig)
     reflexes: ReflexConfig = field(default_factory=ReflexConfig)
     goal_decay_m: float = 3.0
@@ -301,7 +306,6 @@ class OfficeEnv(gym.Env):
         if not math.isfinite(a[0]):
             raise ValueError(f"OfficeEnv.step: the action must be finite, got {a[0]!r}")
         alpha_deg = float(np.clip(a[0], -1.0, 1.0)) * 180.0
-        self._reflexes.note_action(alpha_deg)
 
         # SPEC §3: α is relative to the odometric robot→goal vector; steer from the odometric
         # heading; aim the turret at where the goal will be, by odometry, after the move.
@@ -315,6 +319,7 @@ class OfficeEnv(gym.Env):
         turret_delta = wrap_angle(turret_target - self._odometric_turret())
         outcome = self._sim.move(steer_delta, turret_delta, s)
         self._odometry.update(steer_delta, outcome.distance)
+        self._reflexes.note_action(alpha_deg, stopped=bool(outcome.collision or outcome.emergency))
         if outcome.distance != s:
             # The move was cut short: turn the turret the rest of the way so that sensor 0
             # faces the goal again (turning in place sweeps no new space, SPEC §3).

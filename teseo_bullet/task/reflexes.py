@@ -36,7 +36,7 @@ surfaces met at grazing incidence, such as a thin door frame); the infrared sees
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -79,25 +79,44 @@ class ReflexConfig:
             emergency (ours: 0.2 m).
         side_margin_m: extra half-width of the swept rectangle, m; small, because the office
             door leaves only ≈ 0.2 m of play (ours: 0.04 m).
+        comfort_margin_m: side margin of a *roomy* direction, m: wide enough that the side
+            readings stay above the safety distance, so passing gives no −3 (ours: 0.16 m).
+            Behaviours prefer a roomy direction to a merely free one when it is nearly as good.
         sweep_start_deg: boundary tracking first tries the direction this far from the
             heading towards the boundary, then turns away in 22.5° steps (ours: 90°).
+        lost_turn_deg: the sweep's start instead, when no obstacle within ``track_range_m``
+            lies on the tracked side: bend towards the lost boundary rather than spin (ours: 22.5°).
+        track_range_m: an obstacle this near (m from the surface) on the tracked side is the
+            boundary being hugged (ours: 0.5 m).
         leave_margin_m: the robot leaves a boundary only when closer to the goal than where
             tracking began by at least this much, m, so odometry noise cannot cause
             chattering (ours: 0.05 m).
+        loop_radius_m: boundary tracking has gone round a closed boundary (an island such as
+            a table) when the dead-reckoned position comes back within this of one it held
+            at least ``loop_min_steps`` decisions earlier (ours: 0.2 m); it then leaves at the
+            point of that loop nearest the goal, as Bug1 does (ours).
+        loop_min_steps: see ``loop_radius_m`` (ours: 12).
     """
 
     robot_radius_m: float = 0.23
     step_m: float = 0.25
     front_margin_m: float = 0.2
     side_margin_m: float = 0.04
+    comfort_margin_m: float = 0.16
     sweep_start_deg: float = 90.0
+    lost_turn_deg: float = 22.5
+    track_range_m: float = 0.5
     leave_margin_m: float = 0.05
+    loop_radius_m: float = 0.2
+    loop_min_steps: int = 12
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"ReflexConfig.{name} must be a finite number >= 0, got {value!r}")
+        if not isinstance(self.loop_min_steps, int) or self.loop_min_steps < 2:
+            raise ConfigError(f"ReflexConfig.loop_min_steps must be an integer >= 2, got {self.loop_min_steps!r}")
         for name in ("robot_radius_m", "step_m"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"ReflexConfig.{name} must be > 0, got {getattr(self, name)!r}")
@@ -122,33 +141,48 @@ class BoundaryMemory:
         side: LEFT or RIGHT, the side the obstacle is kept on; chosen once when tracking starts.
         start_distance_m: the odometric goal distance where tracking began (the Bug hit point).
         steps: decisions since tracking began.
+        nearest_m: the smallest goal distance met while tracking this boundary.
+        looped: the boundary has been gone round once; leave at its point nearest the goal.
+        path: dead-reckoned positions (goal frame, m) held while tracking, for loop detection.
     """
 
     tracking: bool = False
     side: int = RIGHT
     start_distance_m: float = math.inf
     steps: int = 0
+    nearest_m: float = math.inf
+    looped: bool = False
+    path: list[tuple[float, float]] = field(default_factory=list)
 
 
 def obstacle_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig, radius_m: float) -> np.ndarray:
-    """(M, 2) positions, in the goal-aligned robot frame (m from the robot's centre), of every hit.
+    """(M, 2) positions, in the goal-aligned robot frame (m from the robot's centre), of the hits.
 
-    A reading at (or beyond) its maximum range is no hit. Both rings share the 16 directions.
+    Both rings share the 16 directions; a reading at (or beyond) its maximum range is no hit.
+    A sonar echo comes from anywhere in its ≈ 25° cone but is placed on the axis, which can
+    put a wall that is beside the robot into a lane ahead of it. So a sonar echo nearer than
+    the IR range is dropped when the IR on its axis or on either neighbouring axis sees an
+    obstacle: those narrow beams place it better. An echo no IR explains (something between
+    the IR beams) is kept.
     """
     angles = np.deg2rad(np.arange(N_IR) * DIRECTION_STEP_DEG)
+    ir_hit = ir_m < sit.ir_max_range_m * (1 - 1e-6)
+    sonar_hit = sonar_m < sit.sonar_max_range_m * (1 - 1e-6)
+    explained = ir_hit | np.roll(ir_hit, 1) | np.roll(ir_hit, -1)
+    sonar_hit &= ~((sonar_m < sit.ir_max_range_m) & explained)
     ranges = np.concatenate([ir_m, sonar_m])
-    hit = np.concatenate([ir_m < sit.ir_max_range_m * (1 - 1e-6), sonar_m < sit.sonar_max_range_m * (1 - 1e-6)])
+    hit = np.concatenate([ir_hit, sonar_hit])
     a = np.concatenate([angles, angles])[hit]
     r = radius_m + ranges[hit]
     return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
 
 
-def free_directions(points: np.ndarray, cfg: ReflexConfig) -> tuple[np.ndarray, np.ndarray]:
+def free_directions(points: np.ndarray, cfg: ReflexConfig, side_margin_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Which of the 16 directions are free for one step, and the room along each (m, centre to point).
 
     Returns ``(free, room)``: ``free[k]`` is True when no point lies in the rectangle swept by
     the disc along direction k (length step + front margin beyond the radius, half-width
-    radius + side margin); ``room[k]`` is the distance along k to the nearest point inside the
+    radius + side margin, ``cfg.side_margin_m`` unless ``side_margin_m`` is given); ``room[k]`` is the distance along k to the nearest point inside the
     rectangle's width (inf when none), used when no direction is free.
     """
     phi = np.deg2rad(np.arange(N_DIRECTIONS) * DIRECTION_STEP_DEG)
@@ -157,11 +191,33 @@ def free_directions(points: np.ndarray, cfg: ReflexConfig) -> tuple[np.ndarray, 
         return np.ones(N_DIRECTIONS, dtype=bool), np.full(N_DIRECTIONS, np.inf)
     along = points @ u.T  # (M, 16)
     across = np.abs(points[:, :1] * u[None, :, 1] - points[:, 1:2] * u[None, :, 0])
-    in_lane = (across < cfg.robot_radius_m + cfg.side_margin_m) & (along > 0)
+    margin = cfg.side_margin_m if side_margin_m is None else side_margin_m
+    in_lane = (across < cfg.robot_radius_m + margin) & (along > 0)
     reach = cfg.robot_radius_m + cfg.step_m + cfg.front_margin_m
     free = ~np.any(in_lane & (along < reach), axis=0)
     room = np.where(in_lane, along, np.inf).min(axis=0)
     return free, room
+
+
+def closest_order(wanted: int, prefer: int) -> list[int]:
+    """All 16 direction indices by angular distance from ``wanted``; ties to the ``prefer`` side first."""
+    order = [wanted]
+    for n in range(1, N_DIRECTIONS // 2):
+        order += [(wanted + prefer * n) % N_DIRECTIONS, (wanted - prefer * n) % N_DIRECTIONS]
+    return order + [(wanted + N_DIRECTIONS // 2) % N_DIRECTIONS]
+
+
+def first_free(order: list[int], free: np.ndarray, roomy: np.ndarray, slack: int) -> int | None:
+    """The first free direction in ``order``, or a roomy one at most ``slack`` places later.
+
+    Roomy directions keep the side readings above the safety distance (no −3 for passing too
+    close); a merely free one is taken when no roomy one is nearly as good (a door). None when
+    nothing in ``order`` is free.
+    """
+    i = next((i for i, k in enumerate(order) if free[k]), None)
+    if i is None:
+        return None
+    return next((k for k in order[i : i + slack + 1] if roomy[k]), order[i])
 
 
 def closest_free(free: np.ndarray, room: np.ndarray, wanted: int, prefer: int) -> int:
@@ -197,10 +253,18 @@ class Reflexes:
         self.memory = BoundaryMemory()
         self._last_action_deg: float | None = None
         self._last_goal_distance_m: float | None = None
+        self._stopped = False
+        self._bearing = 0.0  # dead-reckoned bearing of the robot seen from the goal, rad, arbitrary origin
 
-    def note_action(self, action_deg: float) -> None:
-        """Record the action actually taken after the last proposal (relative to that situation's goal)."""
+    def note_action(self, action_deg: float, stopped: bool = False) -> None:
+        """Record the action actually taken after the last proposal (relative to that situation's goal).
+
+        ``stopped``: the move was cut short (a bumper or the emergency routine): the next
+        proposal treats that direction and its two neighbours as blocked, since the obstacle
+        that stopped it may sit between the sensor beams.
+        """
         self._last_action_deg = float(action_deg)
+        self._stopped = bool(stopped)
 
     def heading_deg(self, goal_distance_m: float) -> float | None:
         """Estimated direction of the last move, relative to the *current* goal direction.
@@ -226,31 +290,84 @@ class Reflexes:
         ir_m, sonar_m = ranges_m(x, self.situation_config)
         points = obstacle_points(ir_m, sonar_m, self.situation_config, cfg.robot_radius_m)
         free, room = free_directions(points, cfg)
+        roomy, _ = free_directions(points, cfg, side_margin_m=cfg.comfort_margin_m)
         heading = self.heading_deg(d)
         mem = self.memory
+        if heading is not None and self._stopped:
+            k = direction_index(heading)
+            blocked = [(k - 1) % N_DIRECTIONS, k, (k + 1) % N_DIRECTIONS]
+            free[blocked] = roomy[blocked] = False
+            room[k] = min(room[k], cfg.robot_radius_m)
+        here = self._dead_reckon(d)
 
-        # Bug leave rule: the goal direction is free and we are closer than at the hit point.
-        if mem.tracking and free[0] and d < mem.start_distance_m - cfg.leave_margin_m:
+        if mem.tracking:
+            mem.nearest_m = min(mem.nearest_m, d)
+            if not mem.looped and any(math.hypot(here[0] - p[0], here[1] - p[1]) < cfg.loop_radius_m
+                                      for p in mem.path[: max(0, len(mem.path) - cfg.loop_min_steps)]):
+                # Gone round a closed boundary without getting closer than the hit point:
+                # leave where this boundary comes nearest the goal (Bug1).
+                mem.looped = True
+                mem.start_distance_m = mem.nearest_m + 2.0 * cfg.leave_margin_m
+            mem.path.append(here)
+        # Bug leave rule: closer to the goal than at the hit point, and the goal direction free.
+        # Closer but blocked is a new hit point (ours): tracking restarts there, choosing its
+        # side afresh; hit distances still fall strictly, so this cannot cycle.
+        if mem.tracking and d < mem.start_distance_m - cfg.leave_margin_m:
             mem.tracking = False
+        chosen: int | None
         if not mem.tracking and not free[0]:
             # The hit point: avoid collision takes the free direction nearest the goal, and
             # that choice fixes, once, the side boundary tracking will keep the obstacle on.
-            mem.tracking = True
-            mem.side = self._choose_side(free, x)
-            mem.start_distance_m = d
-            mem.steps = 1
-            chosen, behaviour = closest_free(free, room, 0, -mem.side), AVOID_COLLISION
+            self.memory = mem = BoundaryMemory(tracking=True, side=self._choose_side(free, x),
+                                               start_distance_m=d, steps=1, nearest_m=d, path=[here])
+            chosen = first_free(closest_order(0, -mem.side), free, roomy, slack=2)
+            behaviour = AVOID_COLLISION
         elif not mem.tracking:
             chosen, behaviour = 0, MOVE_TO_GOAL
+            if not roomy[0]:
+                # Passable but close to something: avoid collision sidesteps to the nearest
+                # roomy direction within 45° of the goal, if there is one.
+                near = next((k for k in closest_order(0, LEFT)[:5] if roomy[k]), None)
+                if near is not None:
+                    chosen, behaviour = near, AVOID_COLLISION
         else:
-            chosen, behaviour = self._sweep(free, 0.0 if heading is None else heading), TRACK_BOUNDARY
+            w = mem.side
+            h = 0.0 if heading is None else heading
+            # Hug the boundary while it is near on its side; with nothing near there (a lost
+            # boundary), turning 90° a step would spin on the spot, so only bend towards it.
+            start = cfg.sweep_start_deg if self._boundary_near(ir_m, sonar_m, h) else cfg.lost_turn_deg
+            first = direction_index(h + w * start)
+            chosen = first_free([(first - w * n) % N_DIRECTIONS for n in range(N_DIRECTIONS)], free, roomy, slack=1)
+            behaviour = TRACK_BOUNDARY
             mem.steps += 1
-            if not free[chosen]:  # boxed in: nothing free anywhere
-                chosen, behaviour = closest_free(free, room, chosen, -mem.side), AVOID_COLLISION
+        if chosen is None:  # boxed in: nothing free anywhere; take the most room
+            chosen, behaviour = closest_free(free, room, 0 if heading is None else direction_index(heading), -mem.side), AVOID_COLLISION
         action = float(DIRECTIONS_DEG[chosen])
         self._last_action_deg = action
         self._last_goal_distance_m = d
+        self._stopped = False
         return ReflexProposal(action_deg=action, behaviour=behaviour)
+
+    def _dead_reckon(self, d: float) -> tuple[float, float]:
+        """The robot's position in a goal-centred frame, from the goal distance and the last action.
+
+        The last action moved the robot (nominally one step) at α from the goal direction
+        θ + π; the new bearing is that of the new position, and its radius the measured d.
+        """
+        if self._last_action_deg is not None and self._last_goal_distance_m is not None:
+            d0 = self._last_goal_distance_m
+            a = self._bearing + math.pi + math.radians(self._last_action_deg)
+            s = 0.0 if self._stopped else self.config.step_m
+            self._bearing = math.atan2(d0 * math.sin(self._bearing) + s * math.sin(a),
+                                       d0 * math.cos(self._bearing) + s * math.cos(a))
+        return (d * math.cos(self._bearing), d * math.sin(self._bearing))
+
+    def _boundary_near(self, ir_m: np.ndarray, sonar_m: np.ndarray, heading: float) -> bool:
+        """Whether a sensed obstacle within ``track_range_m`` lies on the tracked side of the heading."""
+        near = (ir_m < self.situation_config.ir_max_range_m * (1 - 1e-6)) | (sonar_m < self.config.track_range_m)
+        near &= np.minimum(ir_m, sonar_m) < self.config.track_range_m
+        offset = wrap_deg(np.arange(N_DIRECTIONS) * DIRECTION_STEP_DEG - heading) * self.memory.side
+        return bool(np.any(near & (offset > 0.0) & (offset < 180.0)))
 
     def _choose_side(self, free: np.ndarray, x: np.ndarray) -> int:
         """The side nearer the goal direction: go round by the free direction closest to 0°."""
@@ -265,16 +382,3 @@ class Reflexes:
         left_room = xs[1:8].sum() + xs[17:24].sum()
         right_room = xs[9:16].sum() + xs[25:32].sum()
         return LEFT if right_room > left_room else RIGHT
-
-    def _sweep(self, free: np.ndarray, heading: float) -> int:
-        """Wall-following sweep: from ``sweep_start_deg`` towards the boundary, turn away from it
-        in 22.5° steps and take the first free direction (hugging the boundary through convex
-        and concave corners alike). Returns a direction index; the heading if none is free.
-        """
-        w = self.memory.side
-        first = direction_index(heading + w * self.config.sweep_start_deg)
-        for n in range(N_DIRECTIONS):
-            k = (first - w * n) % N_DIRECTIONS
-            if free[k]:
-                return k
-        return direction_index(heading)
