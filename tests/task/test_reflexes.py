@@ -64,56 +64,115 @@ def test_swept_lane_geometry():
 
 
 def test_sonar_alone_blocks_too():
+    # No IR sees the echo at 0.3 m straight ahead, so nothing explains it away: it blocks.
     p = Reflexes().propose(vector(sonar={0: 0.3}), 5.0)
-    assert p.behaviour == TRACK_BOUNDARY and p.action_deg != 0.0
+    assert p.behaviour == AVOID_COLLISION and p.action_deg != 0.0
 
 
-def test_blocked_goal_starts_tracking_on_the_side_nearer_the_goal():
-    # Obstacle ahead and ahead-left (sensors 0 and 1 at 0.3 m): -45° is the nearest free
-    # direction (+45° is blocked by sensor 1's point), so the robot goes round by the right and
-    # keeps the obstacle on its LEFT. The tangent to the nearest point (sensor 0, at 0°) with the
-    # obstacle on the left is 0° - 90° = -90°, at the standoff distance so no correction.
+def test_sonar_echo_explained_by_a_neighbouring_ir_is_dropped():
+    # A sonar echo at 0.3 m on axis 0 with IR 1 seeing 0.3 m: the IR point stays, the sonar one goes.
+    pts = obstacle_points(np.r_[0.6, 0.3, np.full(14, 0.6)], np.r_[0.3, np.full(15, 6.5)], SIT, 0.23)
+    np.testing.assert_allclose(pts, [[0.53 * math.cos(math.radians(22.5)), 0.53 * math.sin(math.radians(22.5))]])
+
+
+def test_hit_point_turns_to_the_side_nearer_the_goal():
+    # Obstacle ahead and ahead-left (IR 0 and 1 at 0.3 m). +45° is blocked by IR 1's point
+    # (across 0.53 sin 22.5° = 0.203 m < 0.27 m); -45° is free (across 0.375 m), so the robot goes
+    # round by the right and keeps the obstacle on its LEFT. -45° is not roomy (0.375 < 0.39 m);
+    # -67.5°, one angular step later, is (across 0.49 m and 0.53 m), so avoid collision takes it.
     r = Reflexes()
     p = r.propose(vector(ir={0: 0.3, 1: 0.3}), 5.0)
     assert r.memory.tracking and r.memory.side == LEFT and r.memory.start_distance_m == 5.0
-    assert (p.action_deg, p.behaviour) == (-90.0, TRACK_BOUNDARY)
+    assert (p.action_deg, p.behaviour) == (-67.5, AVOID_COLLISION)
 
 
 def test_mirror_image_goes_round_by_the_left():
     r = Reflexes()
     p = r.propose(vector(ir={0: 0.3, 15: 0.3}), 5.0)
     assert r.memory.side == RIGHT
-    assert (p.action_deg, p.behaviour) == (90.0, TRACK_BOUNDARY)
+    assert (p.action_deg, p.behaviour) == (67.5, AVOID_COLLISION)
 
 
-def test_standoff_correction_turns_towards_a_far_boundary():
-    # Tracking with the boundary on the right, its nearest point abeam (-90°) at 0.5 m: the
-    # tangent is 0°, and the 0.2 m standoff error turns the full 45° towards it: -45°.
+def tracking(side=RIGHT, start=4.0):
+    """Reflexes that last moved straight at the goal from 5.25 m and now track a boundary."""
     r = Reflexes()
-    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=4.0)
-    # The goal direction is free but the robot is farther than at the hit point: keep tracking.
-    p = r.propose(vector(sonar={12: 0.5}), 5.0)
+    r.propose(vector(), 5.25)
+    r.memory = BoundaryMemory(tracking=True, side=side, start_distance_m=start, nearest_m=start)
+    return r
+
+
+def test_tracking_hugs_a_near_boundary():
+    # Boundary on the right, abeam at 0.4 m (point 0.63 m from the centre); heading 0°. The sweep
+    # starts at -90° (blocked: along 0.63 < 0.68 m), -67.5° (across 0.241 < 0.27 m, blocked), and
+    # takes -45° (across 0.445 m: free and roomy).
+    r = tracking()
+    assert r.heading_deg(5.0) == pytest.approx(0.0)
+    p = r.propose(vector(sonar={12: 0.4}), 5.0)
     assert (p.action_deg, p.behaviour) == (-45.0, TRACK_BOUNDARY)
 
 
-def test_avoid_collision_takes_the_free_direction_closest_to_the_wanted_one():
-    # Tracking with the boundary on the right (side wall at -90° at the standoff distance), a wall
-    # ahead at 0.35 m: tracking wants 0°, which is blocked (and so are ±22.5°). ±45° are both
-    # free and equally near; the tie goes away from the boundary: +45°.
-    r = Reflexes()
-    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=4.0)
-    p = r.propose(vector(ir={0: 0.35, 12: 0.3}), 5.0)
-    assert (p.action_deg, p.behaviour) == (45.0, AVOID_COLLISION)
+def test_tracking_bends_gently_towards_a_lost_boundary():
+    # Nothing within 0.5 m on the tracked side: the sweep starts at -22.5°, not -90°.
+    r = tracking()
+    p = r.propose(vector(sonar={12: 0.8}), 5.0)
+    assert (p.action_deg, p.behaviour) == (-22.5, TRACK_BOUNDARY)
 
 
-def test_leave_rule_needs_free_goal_and_progress():
-    r = Reflexes()
-    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=5.0)
+def test_tracking_keeps_the_obstacle_on_the_left_too():
+    r = tracking(side=LEFT)
+    p = r.propose(vector(sonar={4: 0.4}), 5.0)
+    assert (p.action_deg, p.behaviour) == (45.0, TRACK_BOUNDARY)
+
+
+def test_avoid_collision_sidesteps_a_near_obstacle_on_the_way_to_the_goal():
+    # An IR hit at -45°, 0.2 m (point (0.304, -0.304)): the goal lane is free (across 0.304 >
+    # 0.27 m) but not roomy (< 0.39 m); +22.5° is roomy (across 0.43 sin 67.5° = 0.397 m).
+    p = Reflexes().propose(vector(ir={14: 0.2}), 5.0)
+    assert (p.action_deg, p.behaviour) == (22.5, AVOID_COLLISION)
+
+
+def test_leave_rule_needs_progress_and_a_free_goal():
+    r = tracking(start=5.0)
     x = vector(ir={12: 0.3})  # boundary abeam on the right, goal direction free
     p = r.propose(x, 4.98)  # not closer than the hit point by the 0.05 m margin: keep tracking
     assert r.memory.tracking and p.behaviour == TRACK_BOUNDARY
     p = r.propose(x, 4.9)
     assert not r.memory.tracking and (p.action_deg, p.behaviour) == (0.0, MOVE_TO_GOAL)
+
+
+def test_closer_but_blocked_is_a_new_hit_point():
+    r = tracking(start=5.0)
+    p = r.propose(vector(ir={0: 0.3, 1: 0.3}), 4.9)
+    assert r.memory.tracking and r.memory.start_distance_m == 4.9 and r.memory.side == LEFT
+    assert p.behaviour == AVOID_COLLISION
+
+
+def test_a_stopped_move_blocks_its_direction_next_time():
+    # Open space, but the last move (0°) was stopped: 0° and ±22.5° count as blocked, so the
+    # goal direction is a hit point; ±45° tie on room, so the robot turns left (+45°).
+    r = Reflexes()
+    r.propose(vector(), 5.25)
+    r.note_action(0.0, stopped=True)
+    p = r.propose(vector(), 5.25)
+    assert (p.action_deg, p.behaviour) == (45.0, AVOID_COLLISION)
+    # The block lasts one proposal: now tracking (not closer than the hit point) with the
+    # boundary lost, the sweep bends 22.5° right of the ≈ 47° heading, onto 22.5°, which is
+    # next to the stopped direction and would still be blocked.
+    p = r.propose(vector(), 5.25)
+    assert (p.action_deg, p.behaviour) == (22.5, TRACK_BOUNDARY)
+
+
+def test_going_round_an_island_leaves_at_its_nearest_point():
+    # The dead-reckoned position (4.75, 0) after moving 0.25 m at the goal from (5, 0) is where
+    # the robot was more than loop_min_steps decisions ago: a loop. The leave distance becomes
+    # the nearest goal distance on it plus twice the leave margin, 4.0 + 0.1.
+    r = Reflexes()
+    r.propose(vector(), 5.0)
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, nearest_m=4.0,
+                              path=[(4.75, 0.0)] + [(9.0, 9.0)] * 12)
+    r.propose(vector(ir={12: 0.3}), 4.75)
+    assert r.memory.looped and r.memory.tracking
+    assert r.memory.start_distance_m == pytest.approx(4.1)
 
 
 def test_heading_estimate_follows_the_goal_bearing():
