@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
 import time
 
@@ -34,6 +35,27 @@ def _heuristic_action(readings, pose, turret: float, goal: tuple[float, float], 
     steer = (dirs[k] - pose.heading + math.pi) % (2 * math.pi) - math.pi
     turn = (goal_dir - turret + math.pi) % (2 * math.pi) - math.pi
     return float(steer), float(turn)
+
+
+def _cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def pybullet_version() -> str:
+    """The installed pybullet distribution's version."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("pybullet")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def main(args: argparse.Namespace) -> int:
@@ -86,9 +108,10 @@ def main(args: argparse.Namespace) -> int:
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     n = args.steps
     print(f"teseo-bullet bench sim: world {world.name!r}, {n} decision steps (sense + move 0.25 m), default settings")
-    print(f"  machine                     {platform.machine()} {platform.processor() or ''}, "
-          f"Python {platform.python_version()}".rstrip())
-    print(f"  decision steps per second   {n / wall:8.1f}  (wall clock; {n / cpu:.1f} per CPU second)")
+    print(f"  machine                     {_cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
+          f"pybullet {pybullet_version()}")
+    print(f"  decision steps per second   {n / wall:8.1f}  (wall clock; {n / cpu:.1f} per second of this process's CPU time,"
+          " which other load on the machine does not inflate)")
     print(f"  wall time per decision      {1e3 * wall / n:8.3f} ms")
     print(f"  share inside PyBullet calls {100 * timer.seconds / wall:8.1f} %  ({timer.calls / n:.1f} calls per decision)")
     print(f"  rays per decision           {rays / n:8.1f}  ({sim.rays_per_sense} per sense + emergency checks)")

@@ -115,7 +115,7 @@ def test_a_hundred_drives_at_walls_and_corners_never_end_inside(sim) -> None:
             emergencies += out.emergency
             collisions += out.collision
             depth, name = sim.penetration()
-            assert depth > -0.005, f"inside {name} by {-depth:.4f} m"
+            assert depth > -0.002, f"inside {name} by {-depth:.4f} m"  # 2 mm: contact slop
     assert emergencies > 50 and collisions > 0  # the drives really did meet the obstacles
 
 

@@ -49,3 +49,13 @@ def test_parse_size() -> None:
     with pytest.raises(ConfigError):
         parse_size("8x8")
     assert parse_size("16X16") == (16, 16)
+
+
+def test_bench_sim_prints_its_figures(capsys) -> None:
+    assert cli_main(["bench", "sim", "--steps", "10"]) == 0
+    out = capsys.readouterr().out
+    for line in ("decision steps per second", "share inside PyBullet calls", "rays per decision",
+                 "substeps per decision"):
+        assert line in out
+    assert "rays per decision" in out and " 96 per sense" in out
+    assert cli_main(["bench", "sim", "--steps", "3"]) == 2
