@@ -57,5 +57,5 @@ def test_bench_sim_prints_its_figures(capsys) -> None:
     for line in ("decision steps per second", "share inside PyBullet calls", "rays per decision",
                  "substeps per decision"):
         assert line in out
-    assert "rays per decision" in out and " 96 per sense" in out
+    assert "(96 per sense" in out
     assert cli_main(["bench", "sim", "--steps", "3"]) == 2
