@@ -99,33 +99,49 @@ print("pybullet" in sys.modules, "teseo_bullet.sim.simulation" in sys.modules)
 
 
 def _cli(*argv: str) -> subprocess.CompletedProcess:
+    """The installed command line, in a fresh interpreter (real stderr and exit status)."""
     root = Path(__file__).resolve().parents[2]
     return subprocess.run([sys.executable, "-m", "teseo_bullet.cli", "report", *argv], cwd=root,
                           capture_output=True, text=True, timeout=120)
 
 
-@pytest.mark.parametrize("kind", ["missing", "empty folder", "file", "bad manifest"])
-def test_report_cli_refuses_what_is_not_a_dataset_in_one_line(tmp_path, kind):
+def _cli_here(capsys, *argv: str) -> tuple[int, str, str]:
+    """The same command line in this process (faster); its exit status, stdout and stderr."""
+    from teseo_bullet.cli import main
+
+    code = main(["report", *argv])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_report_cli_missing_dataset_exits_2_with_one_line(tmp_path):
+    out = _cli(str(tmp_path / "missing"))
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.splitlines() == [f"teseo-bullet report: error: {tmp_path / 'missing'}: no such dataset folder"]
+
+
+@pytest.mark.parametrize("kind", ["empty folder", "file", "bad manifest"])
+def test_report_cli_refuses_what_is_not_a_dataset_in_one_line(tmp_path, capsys, kind):
     target = tmp_path / "thing"
     if kind == "empty folder":
         target.mkdir()
     elif kind == "file":
         target.write_text("hello")
-    elif kind == "bad manifest":
+    else:
         target.mkdir()
         (target / "manifest.json").write_text("{not json")
-    out = _cli(str(target))
-    assert out.returncode == 2
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1, out.stderr
+    code, out, err = _cli_here(capsys, str(target))
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
     assert lines[0].startswith("teseo-bullet report: error: ") and str(target) in lines[0]
-    assert out.stdout == ""
 
 
-def test_report_cli_writes_the_report(paper_dataset, tmp_path):
-    out = _cli(str(paper_dataset), "--out", str(tmp_path / "r"), "--run", "1")
-    assert out.returncode == 0, out.stderr
-    assert re.search(r"wrote .*report\.md and .*report\.html \(5 figures\)", out.stdout)
+def test_report_cli_writes_the_report(paper_dataset, tmp_path, capsys):
+    code, out, err = _cli_here(capsys, str(paper_dataset), "--out", str(tmp_path / "r"), "--run", "1", "--dpi", "40")
+    assert code == 0, err
+    assert re.search(r"wrote .*report\.md and .*report\.html \(5 figures\)", out)
     assert (tmp_path / "r" / "situation_action_map.png").is_file()
-    bad = _cli(str(paper_dataset), "--out", str(tmp_path / "r2"), "--run", "7")
-    assert bad.returncode == 2 and "--run" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    for bad, word in ((["--run", "7"], "--run"), (["--dpi", "0"], "--dpi"), (["--robot-radius", "-1"], "--robot-radius")):
+        code, out, err = _cli_here(capsys, str(paper_dataset), "--out", str(tmp_path / "r2"), *bad)
+        assert code == 2 and word in err and len(err.strip().splitlines()) == 1
