@@ -95,8 +95,10 @@ def run_local(tree: Any, world_texts: dict, tasks: Sequence[Task], workers: int,
         _drain(q, on_progress)
     except BaseException:
         # Ctrl-C or a failed run: stop the other workers now; completed runs are on disk.
+        # (the process table is private and emptied by shutdown: read it first)
+        procs = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for p in list(getattr(pool, "_processes", {}).values()):
+        for p in procs:
             p.terminate()
         raise
     else:

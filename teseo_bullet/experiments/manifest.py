@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import platform
-import sys
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -112,7 +111,3 @@ def load_manifest(path: str | Path) -> dict[str, Any]:
 
 def complete_runs(manifest: dict[str, Any]) -> list[int]:
     return [r["run"] for r in manifest["runs"] if r["status"] == COMPLETE]
-
-
-def python_version() -> str:
-    return sys.version.split()[0]

@@ -45,10 +45,9 @@ from teseo_bullet.experiments.manifest import (
     write_manifest,
 )
 from teseo_bullet.experiments.recorder import Recorder
-from teseo_bullet.experiments.schema import PROBE_SCHEMA, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+from teseo_bullet.experiments.schema import SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
 from teseo_bullet.experiments.writer import (
     ROW_GROUP_ROWS,
-    FileEntry,
     atomic_write,
     parquet_bytes,
     remove_debris,

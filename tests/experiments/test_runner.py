@@ -21,7 +21,15 @@ from teseo_bullet.experiments.dataset import Dataset, load_steps, load_trials
 from teseo_bullet.experiments.runner import compute_run, world_entries
 from teseo_bullet.experiments.schema import PROBE_SCHEMA, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
 
-from .conftest import SMALL_ARGS, SMALL_MAX_STEPS, SMALL_RUNS, SMALL_TRIALS, dataset_files, manifest_without_timing, run_cli
+from .conftest import (
+    SMALL_ARGS,
+    SMALL_MAX_STEPS,
+    SMALL_RUNS,
+    SMALL_TRIALS,
+    dataset_files,
+    manifest_without_timing,
+    run_cli,
+)
 
 
 def _small_tree() -> TeseoConfig:
@@ -303,3 +311,27 @@ def test_missing_ray_names_the_install_command(tmp_path, capsys, monkeypatch):
     out = tmp_path / "ds"
     _assert_refused(capsys, out, "run", "--backend", "ray", "--out", str(out), match="pip install 'teseo-bullet[ray]'")
     assert not out.exists()
+
+
+def test_ctrl_c_on_a_worker_pool_keeps_completed_runs(small_dataset, tmp_path):
+    out = tmp_path / "interrupted"
+    cmd = [sys.executable, "-m", "teseo_bullet.cli", "run", *SMALL_ARGS, "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while _complete_runs(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole process group
+    _, err = proc.communicate(timeout=60)
+    done = _complete_runs(out)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "teseo-bullet run: interrupted"
+    assert 1 <= done < SMALL_RUNS
+    m = json.loads((out / "manifest.json").read_text())
+    ref = json.loads((small_dataset / "manifest.json").read_text())
+    for r in m["runs"]:
+        if r["status"] == "complete":  # its files are there, exactly as in an uninterrupted run
+            assert r["files"] == ref["runs"][r["run"]]["files"]
+            for rel in r["files"]:
+                assert (out / rel).read_bytes() == (small_dataset / rel).read_bytes()
+    assert run_cli("run", *SMALL_ARGS, "--workers", "2", "--out", str(out), "--resume") == 0
+    assert dataset_files(out) == dataset_files(small_dataset)

@@ -6,7 +6,6 @@ import io
 import zipfile
 
 import numpy as np
-import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -15,7 +14,14 @@ from teseo_bullet.experiments.config import experiment_config, total_trials
 from teseo_bullet.experiments.recorder import Recorder
 from teseo_bullet.experiments.runner import _first_difference, normalise_zip, trial_row_groups
 from teseo_bullet.experiments.schema import SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
-from teseo_bullet.experiments.writer import TMP_PREFIX, atomic_write, parquet_bytes, remove_debris, sha256_bytes, write_row_groups
+from teseo_bullet.experiments.writer import (
+    TMP_PREFIX,
+    atomic_write,
+    parquet_bytes,
+    remove_debris,
+    sha256_bytes,
+    write_row_groups,
+)
 
 
 def _step_row(i: int, trial: int = 1) -> dict:
