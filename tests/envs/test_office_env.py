@@ -1,0 +1,196 @@
+"""OfficeEnv: the Gymnasium contract, determinism, action semantics, errors, and the reflexes' reach."""
+
+import math
+import subprocess
+import sys
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import teseo_bullet
+from teseo_bullet.envs.cli import run_trial
+from teseo_bullet.envs.office import OfficeEnv
+from teseo_bullet.errors import ConfigError, WorldError
+
+INFO_KEYS = {
+    "x", "y", "heading", "odo_x", "odo_y", "odo_heading", "goal_x", "goal_y", "goal_distance", "t",
+    "collision", "emergency", "bumpers", "min_range", "reflex_action", "reflex_action_deg", "reflex",
+    "b_estimate", "reached",
+}
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = OfficeEnv()
+    yield e
+    e.close()
+
+
+def rollout(env, seed, n=25, actions=None):
+    obs, info = env.reset(seed=seed)
+    out = [obs]
+    for i in range(n):
+        a = [info["reflex_action"]] if actions is None else [actions[i]]
+        obs, z, term, trunc, info = env.step(a)
+        out.append(obs)
+        if term:
+            break
+    return np.stack(out)
+
+
+@pytest.mark.parametrize("render_mode", [None, "rgb_array"])
+def test_check_env_passes_without_warnings(render_mode):
+    e = OfficeEnv(render_mode=render_mode)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(e.unwrapped, skip_render_check=render_mode is None)
+    finally:
+        e.close()
+
+
+def test_registered_env_passes_check_env_and_the_passive_checker():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        e = gymnasium.make(teseo_bullet.ENV_ID)
+        try:
+            assert e.spec.max_episode_steps == 300
+            check_env(e.unwrapped, skip_render_check=True)
+            obs, info = e.reset(seed=1)  # the passive checker wrapper warns on any contract breach
+            for _ in range(3):
+                obs, z, term, trunc, info = e.step(np.array([info["reflex_action"]], dtype=np.float32))
+        finally:
+            e.close()
+
+
+def test_spaces_and_info(env):
+    assert env.observation_space.shape == (40,) and env.observation_space.dtype == np.float32
+    assert env.action_space.shape == (1,) and env.action_space.low[0] == -1 and env.action_space.high[0] == 1
+    obs, info = env.reset(seed=0)
+    assert set(info) == INFO_KEYS and obs.dtype == np.float32 and env.observation_space.contains(obs)
+    obs, z, term, trunc, info = env.step([0.0])
+    assert set(info) == INFO_KEYS and -3.0 <= z <= 0.0 and trunc is False
+    assert info["reflex_action"] == pytest.approx(info["reflex_action_deg"] / 180.0)
+    assert info["reflex"] in ("avoid_collision", "move_to_goal", "track_boundary")
+
+
+def test_same_seed_same_observations_bit_for_bit(env):
+    a = rollout(env, 7)
+    b = rollout(env, 7)
+    other = OfficeEnv()
+    try:
+        c = rollout(other, 7)
+    finally:
+        other.close()
+    assert a.tobytes() == b.tobytes() == c.tobytes()
+    assert rollout(env, 8).tobytes() != a.tobytes()  # sensor noise differs by seed
+
+
+def test_nan_and_inf_actions_raise(env):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step([float("nan")])
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.inf], dtype=np.float32))
+
+
+def test_out_of_range_actions_are_clipped(env):
+    actions = [3.0, -7.0, 0.2]
+    clipped = [1.0, -1.0, 0.2]
+    assert rollout(env, 3, 3, actions).tobytes() == rollout(env, 3, 3, clipped).tobytes()
+
+
+def test_action_is_relative_to_the_goal_direction_and_the_turret_faces_the_goal():
+    # Exact sensing and odometry, in the open corridor, goal due east: α = +90° (action 0.5)
+    # moves 0.25 m north; afterwards the turret points at the goal.
+    e = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
+    try:
+        gx, gy = e.world.goal
+        obs, info = e.reset(seed=0, options={"start": (gx - 3.0, gy, 1.0)})
+        assert (info["x"], info["y"]) == pytest.approx((gx - 3.0, gy))
+        obs, z, term, trunc, info = e.step([0.5])
+        assert info["x"] == pytest.approx(gx - 3.0, abs=2e-3)
+        assert info["y"] == pytest.approx(gy + 0.25, abs=2e-3)
+        assert info["odo_y"] == pytest.approx(info["y"], abs=2e-3)
+        bearing = math.atan2(gy - info["y"], gx - info["x"])
+        assert math.remainder(e._sim.turret_angle() - bearing, 2 * math.pi) == pytest.approx(0.0, abs=1e-3)
+        # The corridor's north wall face is at y = 5.40: 5.40 - 4.75 - 0.23 = 0.42 m of clearance,
+        # so z = -|α|/180° - (0.5 - 0.42) / (0.5 - 0.15).
+        assert info["min_range"] == pytest.approx(0.42, abs=3e-3)
+        assert z == pytest.approx(-0.5 - (0.5 - info["min_range"]) / 0.35, abs=1e-12)
+    finally:
+        e.close()
+
+
+def test_terminated_at_the_goal():
+    e = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
+    try:
+        gx, gy = e.world.goal
+        obs, info = e.reset(seed=0, options={"start": (gx - 0.4, gy, 0.0)})
+        assert not info["reached"]
+        obs, z, term, trunc, info = e.step([0.0])
+        assert term and info["reached"] and not trunc
+    finally:
+        e.close()
+
+
+def test_random_start_and_goal_options(env):
+    _, a = env.reset(seed=11, options={"random_start": True})
+    _, b = env.reset(seed=11, options={"random_start": True})
+    _, c = env.reset(seed=12, options={"random_start": True})
+    xmin, ymin, xmax, ymax = env.world.region("office")
+    assert (a["x"], a["y"]) == (b["x"], b["y"]) != (c["x"], c["y"])
+    assert xmin <= a["x"] <= xmax and ymin <= a["y"] <= ymax
+    _, d = env.reset(seed=0, options={"goal": (2.0, 2.9)})
+    assert (d["goal_x"], d["goal_y"]) == (2.0, 2.9)
+    with pytest.raises(ConfigError, match="unknown option 'strat'"):
+        env.reset(seed=0, options={"strat": (1, 1, 0)})
+
+
+def test_rgb_array_render():
+    e = OfficeEnv(render_mode="rgb_array")
+    try:
+        e.reset(seed=0)
+        img = e.render()
+        assert img.shape == (e.config.render_height, e.config.render_width, 3) and img.dtype == np.uint8
+    finally:
+        e.close()
+
+
+def test_human_render_without_a_display_is_a_clear_error(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(ConfigError, match="needs a display"):
+        OfficeEnv(render_mode="human")
+
+
+BAD_WORLD = 'name = "bad"\nbounds = [0, 0, 5, 5]\ngoal_radius = 0.25\n[start]\nx = 1\ny = 1\nheading_deg = 0\n[goal]\nx = 4\ny = 4\ncolour = "red"\n'
+
+
+def test_bad_world_file_is_one_clear_error(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(BAD_WORLD)
+    with pytest.raises(WorldError) as exc:
+        OfficeEnv(world=bad)
+    message = str(exc.value)
+    assert "bad.toml" in message and "colour" in message and "\n" not in message
+    proc = subprocess.run([sys.executable, "-m", "teseo_bullet.cli", "trial", "--world", str(bad),
+                           "--plot", str(tmp_path / "t.png")], capture_output=True, text=True)
+    assert proc.returncode == 2
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert lines == [lines[-1]] and "bad.toml" in lines[-1] and "colour" in lines[-1]
+    assert not (tmp_path / "t.png").exists()
+
+
+def test_reflexes_reach_the_goal_from_the_office_start(env):
+    rec = run_trial(env, seed=0, max_steps=300, random_start=False)
+    assert rec["reached"] and rec["steps"] <= 300
+    assert rec["behaviours"]["track_boundary"] > 0  # the straight line leads into the dead end
+
+
+def test_reflexes_reach_the_goal_from_90_percent_of_random_starts(env):
+    reached = [run_trial(env, seed=s, max_steps=300, random_start=True)["reached"] for s in range(50)]
+    assert sum(reached) >= 45, f"reached from {sum(reached)} of 50 random starts"
