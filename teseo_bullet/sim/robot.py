@@ -145,7 +145,7 @@ class Robot:
             raise ConfigError(f"RobotConfig.urdf: no such file {str(urdf)!r}")
         self.urdf = urdf
         self.geometry = read_geometry(urdf)
-        self.body = _quiet(lambda: client.loadURDF(str(urdf), useFixedBase=True,
+        self.body = quiet(lambda: client.loadURDF(str(urdf), useFixedBase=True,
                                                        flags=pybullet.URDF_MERGE_FIXED_LINKS | pybullet.URDF_USE_INERTIA_FROM_FILE))
         self.joint: dict[str, int] = {}
         self.link: dict[str, int] = {}
@@ -173,8 +173,8 @@ class Robot:
             client.changeDynamics(self.body, i, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0)
 
 
-def _quiet(load):
-    """Run ``load`` with the C-level stdout silenced: merging fixed links prints one line per link."""
+def quiet(call):
+    """Run ``call`` with the C-level stdout silenced (pybullet prints from C, e.g. one line per merged link)."""
     import sys
 
     sys.stdout.flush()
@@ -182,7 +182,7 @@ def _quiet(load):
     try:
         with open(os.devnull, "wb") as null:
             os.dup2(null.fileno(), 1)
-            return load()
+            return call()
     finally:
         os.dup2(saved, 1)
         os.close(saved)

@@ -23,6 +23,7 @@ Only this module (and its siblings in ``sim/``) imports pybullet. Each Simulatio
 from __future__ import annotations
 
 import functools
+import importlib
 import math
 import time as _time
 from pathlib import Path
@@ -34,7 +35,7 @@ from teseo_bullet._resources import urdf_path
 from teseo_bullet.errors import ConfigError, WorldError
 from teseo_bullet.sim import sensing
 from teseo_bullet.sim.config import SimConfig
-from teseo_bullet.sim.robot import Robot, rotation_time
+from teseo_bullet.sim.robot import Robot, quiet, rotation_time
 from teseo_bullet.sim.scene import add_visuals, build_scene, nearest_obstacle
 from teseo_bullet.sim.types import MotionOutcome, Pose, Readings, wrap_angle
 
@@ -42,6 +43,7 @@ if TYPE_CHECKING:
     from teseo_bullet.world import World
 
 HOLD_FORCE = 50.0  # N m, what holds the steer, turret and wheel joints still during translation (ours)
+PLACEMENT_TOLERANCE = 0.005  # m: reset() accepts this much overlap with an obstacle (contact slop), no more
 _ENGINE_CALLS = ("stepSimulation", "rayTestBatch", "getContactPoints", "getJointStates", "setJointMotorControlArray",
                  "setPhysicsEngineParameter", "resetJointState", "getClosestPoints", "performCollisionDetection",
                  "getCameraImage")
@@ -118,15 +120,18 @@ class Simulation:
     """
 
     def __init__(self, world: World, config: SimConfig = SimConfig(), *, gui: bool = False) -> None:
-        import pybullet
-        from pybullet_utils.bullet_client import BulletClient
-
         if not isinstance(config, SimConfig):
             raise ConfigError(f"Simulation config: expected a SimConfig, got {type(config).__name__}")
+        # pybullet prints its build time on import and "argv[0]=" on connecting, from C;
+        # keep a command's output to what the command says.
+        pybullet = quiet(lambda: importlib.import_module("pybullet"))
+        from pybullet_utils.bullet_client import BulletClient
+
         self.world = world
         self.config = config
         self.gui = gui
-        self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        mode = pybullet.GUI if gui else pybullet.DIRECT
+        self._client = quiet(lambda: BulletClient(connection_mode=mode))
         self._engine = _Engine(self._client)
         self._closed = False
         c = self._client
@@ -160,7 +165,7 @@ class Simulation:
         ir_plan = sensing.ring_plan(g.ir, np.zeros(1), s.ray_start_offset, s.ir_max_range)
         sonar_plan = sensing.ring_plan(g.sonar, sensing.cone_offsets(s.sonar_cone, s.sonar_rays),
                                        s.ray_start_offset, s.sonar_max_range)
-        self._n_ir = ir_plan.n_rays
+        self._n_ir = ir_plan.n_sensors  # IR sensors (one ray each) come first in every plan
         self.sense_plan = sensing.concat(ir_plan, sonar_plan)
         # The emergency routine only needs to know whether a facing sensor reads under the
         # safety distance, so its rays end just past it (short rays are the cheapest). A
@@ -196,7 +201,7 @@ class Simulation:
         e.performCollisionDetection()
         self.time = 0.0
         depth, name = self.penetration()
-        if depth < -0.005:
+        if depth < -PLACEMENT_TOLERANCE:
             raise WorldError(f"{getattr(self.world, 'source', self.world.name)}: robot pose "
                              f"({pose.x:.3f}, {pose.y:.3f}) overlaps obstacle {name!r} by {-depth:.3f} m")
 
