@@ -182,10 +182,22 @@ def quiet(call):
     try:
         with open(os.devnull, "wb") as null:
             os.dup2(null.fileno(), 1)
-            return call()
+            try:
+                return call()
+            finally:
+                _flush_c_stdio()  # what C buffered must reach /dev/null, not the restored stdout
     finally:
         os.dup2(saved, 1)
         os.close(saved)
+
+
+def _flush_c_stdio() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library to reach (e.g. some Windows builds): harmless
+        pass
 
 
 def rotation_time(angle: float, rate: float, accel: float) -> float:

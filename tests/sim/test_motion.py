@@ -189,3 +189,17 @@ def test_config_validation() -> None:
         SimConfig.from_dict({"sensing": {"sonar_ray": 3}})
     cfg = SimConfig()
     assert SimConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def test_every_engine_call_advances_exactly_its_substeps(sim) -> None:
+    # At a constant speed (reached first), the distance covered over calls of 1, 5, 12, 7
+    # and 52 substeps must be speed x substeps x dt: no substep dropped or carried, and the
+    # force limit (re-sent per call size) keeps the speed where it is.
+    sim.reset(Pose(0.5, 0.5, 0.0), 0.0)
+    sim._set_velocity(0.1, 0.0, *sim._forces(1.0, 0.0))
+    sim._step(24)  # reach 0.1 m/s (0.13 s at 0.76 m/s^2)
+    x0, n_total = sim.true_pose().x, 0
+    for n in (1, 5, 12, 7, 52):
+        sim._step(n)
+        n_total += n
+        assert sim.true_pose().x - x0 == pytest.approx(0.1 * n_total / 128, abs=1e-9)
