@@ -57,6 +57,12 @@ _worker_queue: Any = None
 def _init_worker(q: Any) -> None:
     global _worker_queue
     _worker_queue = q
+    # PyBullet's C code prints banners on stdout at every connect; a worker has nothing to
+    # say there (results and errors come back through the pool), so keep the driver's
+    # progress bar and summary readable. stderr is left alone for tracebacks.
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.close(devnull)
 
 
 def _pool_execute(tree: Any, world_texts: dict, task: Task) -> Any:

@@ -79,10 +79,12 @@ def main(args: argparse.Namespace) -> int:
     n_steps = int(trials["steps"].sum())
     n_bytes = sum(e["bytes"] for r in manifest["runs"] for e in r["files"].values()) + sum(
         e["bytes"] for e in manifest["files"].values())
+    steps_bytes = sum(e["bytes"] for r in manifest["runs"] for p, e in r["files"].items() if p.startswith("steps/"))
     reached = int(trials["reached"].sum())
+    per = max(1, n_steps)
     print(f"{out}: {exp.runs} runs x {total_trials(exp)} trials, {reached}/{len(trials)} reached the goal, "
-          f"{n_steps} steps, {n_bytes / max(1, n_steps):.1f} bytes/step, "
-          f"{manifest['timing']['total_seconds']:.1f} s")
+          f"{n_steps} steps; steps files {steps_bytes / per:.1f} bytes/step, whole dataset {n_bytes / per:.1f} "
+          f"bytes/step; {manifest['timing']['total_seconds']:.1f} s")
     learn = [p for p in exp.phases if p.name == "learn"]
     if learn:
         print(format_table1(table1(trials, learn[0].trials), exp.runs, learn[0].trials))

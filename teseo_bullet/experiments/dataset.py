@@ -6,7 +6,7 @@
 
 Filters are pushed down: ``runs`` selects which ``steps/run-NNN.parquet`` files are opened
 at all, and ``trials`` is a Parquet predicate, so row groups whose trial statistics do not
-match are skipped (the writer puts each trial in its own row group).
+match are skipped (the writer's row groups hold whole trials, up to 4096 rows each).
 """
 
 from __future__ import annotations
