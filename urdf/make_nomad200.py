@@ -72,8 +72,8 @@ def _cylinder_link(name: str, mass: float, radius: float, length: float, z: floa
     if mass == 0:
         parts.append("    " + _point_inertial())
     else:
-        # The inertia of a wheel is about its axle (y); the cylinder formula is symmetric
-        # enough for a 0.15 kg wheel that we keep one expression for every cylinder.
+        # The inertial frame shares the geometry's origin (rpy included), so the cylinder's
+        # own-axis inertia lands on the wheel's axle (y) as it should.
         parts.append(f'    <inertial>{origin}<mass value="{mass:.6g}"/>{_cyl_inertia(mass, radius, length)}</inertial>')
     parts.append(f'    <visual>{origin}{geometry}<material name="{material}"/></visual>')
     if collision:

@@ -12,12 +12,19 @@ from __future__ import annotations
 import math
 import os
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
 from teseo_bullet.errors import ConfigError
+
+if TYPE_CHECKING:
+    from pybullet_utils.bullet_client import BulletClient
+
+T = TypeVar("T")
 
 N_RING = 16  # sensors per ring (paper)
 # The links and joints the simulation drives or reads; a URDF missing one cannot be used.
@@ -138,7 +145,7 @@ def read_geometry(urdf: Path) -> RobotGeometry:
 class Robot:
     """The loaded robot body in one PyBullet client, with its joints and links by name."""
 
-    def __init__(self, client, urdf: Path) -> None:  # client: pybullet_utils.bullet_client.BulletClient
+    def __init__(self, client: BulletClient, urdf: Path) -> None:
         import pybullet
 
         if not urdf.is_file():
@@ -173,7 +180,7 @@ class Robot:
             client.changeDynamics(self.body, i, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0)
 
 
-def quiet(call):
+def quiet(call: Callable[[], T]) -> T:
     """Run ``call`` with the C-level stdout silenced (pybullet prints from C, e.g. one line per merged link)."""
     import sys
 

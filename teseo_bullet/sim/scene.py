@@ -19,6 +19,8 @@ from teseo_bullet.errors import WorldError
 from teseo_bullet.sim.robot import OBSTACLE_COLLISION_GROUP, OBSTACLE_MASK
 
 if TYPE_CHECKING:
+    from pybullet_utils.bullet_client import BulletClient
+
     from teseo_bullet.world import Obstacle, World
 
 # Colours by obstacle kind (rendering only).
@@ -48,7 +50,7 @@ def _geometry(obstacle: Obstacle) -> tuple[str, list[float], float, float]:
     raise WorldError(f"obstacle {obstacle.name!r}.shape: unknown shape {obstacle.shape!r} (known: box, cylinder)")
 
 
-def build_scene(client, world: World) -> Scene:
+def build_scene(client: BulletClient, world: World) -> Scene:
     """Create the static compound body of ``world``'s obstacles in ``client``.
 
     The body is put in collision group ``OBSTACLE_COLLISION_GROUP`` with a mask holding the
@@ -77,7 +79,7 @@ def build_scene(client, world: World) -> Scene:
     return Scene(body=body, names=tuple(ob.name for ob in world.obstacles))
 
 
-def add_visuals(client, world: World, scene: Scene, *, floor: bool = True) -> None:
+def add_visuals(client: BulletClient, world: World, scene: Scene, *, floor: bool = True) -> None:
     """Coloured, collision-free copies of the obstacles (and the floor) for rendering; idempotent."""
     import pybullet
 

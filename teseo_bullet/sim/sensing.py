@@ -205,7 +205,7 @@ class GuardRays:
                                  [(x + a, y + b, z) for a, b, z in self.ends],
                                  collisionFilterMask=RAY_GROUP)
         best = float("inf")
-        for r, begin, length, sonar, (ux, uy) in zip(results, self.begin, self.length, self.is_sonar, self.unit):
+        for r, begin, length, sonar, (ux, uy) in zip(results, self.begin, self.length, self.is_sonar, self.unit, strict=True):
             if r[0] < 0:
                 continue
             d = begin + r[2] * length

@@ -26,8 +26,9 @@ import functools
 import importlib
 import math
 import time as _time
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,6 +41,8 @@ from teseo_bullet.sim.scene import add_visuals, build_scene, nearest_obstacle
 from teseo_bullet.sim.types import MotionOutcome, Pose, Readings, wrap_angle
 
 if TYPE_CHECKING:
+    from pybullet_utils.bullet_client import BulletClient
+
     from teseo_bullet.world import World
 
 HOLD_FORCE = 50.0  # N m, what holds the steer, turret and wheel joints still during translation (ours)
@@ -70,12 +73,12 @@ class EngineTimer:
         for v in self.by_name.values():
             v[0] = v[1] = 0.0
 
-    def wrap(self, name: str, fn):
+    def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         """``fn`` timed into this accumulator under ``name``."""
         perf = _time.perf_counter
         slot = self.by_name.setdefault(name, [0.0, 0.0])
 
-        def timed(*args, **kwargs):
+        def timed(*args: Any, **kwargs: Any) -> Any:
             t0 = perf()
             try:
                 return fn(*args, **kwargs)
@@ -93,7 +96,7 @@ class _Engine:
     access; binding the few calls a decision step makes once removes that overhead.
     """
 
-    def __init__(self, client) -> None:
+    def __init__(self, client: BulletClient) -> None:
         import pybullet
 
         self.client = client

@@ -123,7 +123,7 @@ def test_same_seed_same_bytes_and_two_simulations_do_not_interfere() -> None:
     def script(sim, rng, other=None):
         out = []
         sim.reset(Pose(1.0, 0.5, 0.3), 0.0)
-        for k in range(12):
+        for _ in range(12):
             r = sim.sense(rng)
             m = sim.move(float(rng.normal(0, 0.8)), float(rng.normal(0, 0.3)), 0.25)
             if other is not None:  # interleave work in a second simulation

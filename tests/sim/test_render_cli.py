@@ -12,6 +12,7 @@ from teseo_bullet.errors import ConfigError
 from teseo_bullet.sim import Pose, Simulation
 from teseo_bullet.sim.cli import parse_size
 
+
 def turret_pixels(img: np.ndarray) -> int:
     """Pixels of the turret's blue (0.25, 0.35, 0.60), whatever the shading."""
     r, g, b = (img[..., k].astype(int) for k in range(3))
@@ -25,11 +26,11 @@ def test_render_shows_the_robot_where_it_is() -> None:
         assert turret_pixels(follow) > 50  # the robot is in front of the follow camera
         top = sim.render_rgb(160, 120, view="top")
         # Straight down on the room's centre (3, 2), 6 m wide: the robot at x = 2 is left of centre.
-        ys, xs = np.nonzero((top[..., 2].astype(int) > top[..., 0].astype(int) + 40))
+        ys, xs = np.nonzero(top[..., 2].astype(int) > top[..., 0].astype(int) + 40)
         assert xs.size > 0 and xs.mean() < 80
         sim.reset(Pose(4.0, 2.0, 0.0), 0.0)
-        ys, xs = np.nonzero((sim.render_rgb(160, 120, view="top")[..., 2].astype(int) >
-                             sim.render_rgb(160, 120, view="top")[..., 0].astype(int) + 40))
+        ys, xs = np.nonzero(sim.render_rgb(160, 120, view="top")[..., 2].astype(int) >
+                             sim.render_rgb(160, 120, view="top")[..., 0].astype(int) + 40)
         assert xs.mean() > 80
         with pytest.raises(ConfigError, match="view"):
             sim.render_rgb(160, 120, view="side")

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 from helpers import room, wall
 
-from teseo_bullet.sim import Pose, SensingConfig, SimConfig, Simulation
-from teseo_bullet.sim import sensing
+from teseo_bullet.sim import Pose, SensingConfig, SimConfig, Simulation, sensing
 from teseo_bullet.world import World
 
 R = 0.23  # m, sensor ring radius
