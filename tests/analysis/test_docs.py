@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.analysis.synthetic import write_synthetic_dataset
+from .synthetic import write_synthetic_dataset
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "analysis.md"
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from teseo_bullet.analysis.report import build_report
-from tests.analysis.synthetic import GOAL_CHANGE_PHASES, OBSTACLE_PHASES, write_synthetic_dataset
+from .synthetic import GOAL_CHANGE_PHASES, OBSTACLE_PHASES, write_synthetic_dataset
 
 PAPER_FIGURES = {"trajectories", "learning_curves", "reflex_share", "situation_action_map", "module_territories"}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -81,7 +81,8 @@ import sys
 from pathlib import Path
 import matplotlib
 matplotlib.use("Agg")
-from tests.analysis.synthetic import write_synthetic_dataset
+sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
+from synthetic import write_synthetic_dataset
 from teseo_bullet.analysis import maps, plots, transforms
 from teseo_bullet.analysis.load import open_dataset
 from teseo_bullet.analysis.report import build_report

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.analysis.synthetic import OBSTACLE_PHASES, write_synthetic_dataset
+from .synthetic import OBSTACLE_PHASES, write_synthetic_dataset
 
 SCRIPTS = Path(__file__).resolve().parents[2] / "analysis"
 FIGURE_SCRIPTS = [
