@@ -7,8 +7,12 @@ import math
 import numpy as np
 import pytest
 from helpers import room, wall
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from teseo_bullet._resources import urdf_path
 from teseo_bullet.sim import Pose, SensingConfig, SimConfig, Simulation, sensing
+from teseo_bullet.sim.robot import read_geometry
 from teseo_bullet.world import World
 
 R = 0.23  # m, sensor ring radius
@@ -182,3 +186,37 @@ def test_rays_skip_the_robot_but_the_robot_still_collides() -> None:
         assert sim.sense(None).bumpers == 1
         assert sim._engine.getContactPoints(bodyA=sim.robot.body, linkIndexA=sim.robot.link["base_link"])
         assert pybullet.isConnected(physicsClientId=sim._client._client)
+
+
+_GEOMETRY = read_geometry(urdf_path())
+
+
+@settings(max_examples=200, deadline=None)
+@given(angle=st.floats(-10.0, 10.0), x=st.floats(-50, 50), y=st.floats(-50, 50))
+def test_bumper_arc_of_any_contact_direction(angle: float, x: float, y: float) -> None:
+    width = 2 * math.pi / 20
+    frac = (angle / width + 0.5) % 1.0
+    if min(frac, 1.0 - frac) < 1e-6:  # on an arc boundary: either neighbour is right
+        return
+    c = (0, 1, 2, 1, -1, (x + R * math.cos(angle), y + R * math.sin(angle), 0.1), (0, 0, 0), (1, 0, 0), 0.0, 1.0)
+    expected = int(math.floor(angle / width + 0.5)) % 20
+    assert sensing.bumper_mask([c], x, y, 20, 0.001) == 1 << expected
+
+
+@settings(max_examples=100, deadline=None)
+@given(x=st.floats(-20, 20), y=st.floats(-20, 20), turret=st.floats(-7.0, 7.0))
+def test_ray_plan_geometry(x: float, y: float, turret: float) -> None:
+    cfg = SensingConfig()
+    plan = sensing.ring_plan(_GEOMETRY.sonar, sensing.cone_offsets(cfg.sonar_cone, 5), 0.0, cfg.sonar_max_range)
+    starts, ends, unit = plan.segments(x, y, turret)
+    # Rays start on the sensor ring, at the sensor of their index, and are 6.5 m long.
+    assert np.allclose(np.hypot(starts[:, 0] - x, starts[:, 1] - y), R, atol=1e-9)
+    k = plan.sensor
+    assert np.allclose(starts[:, 0], x + R * np.cos(turret + k * math.pi / 8), atol=1e-9)
+    assert np.allclose(np.linalg.norm(ends[:, :2] - starts[:, :2], axis=1), 6.5)
+    assert np.allclose(np.hypot(unit[:, 0], unit[:, 1]), 1.0)
+    # The centre ray of each cone points along its sensor's axis.
+    centre = unit[2::5]
+    a = turret + np.arange(16) * math.pi / 8
+    assert np.allclose(centre, np.column_stack([np.cos(a), np.sin(a)]), atol=1e-9)
+    assert np.all(starts[:, 2] == _GEOMETRY.sonar.z)
