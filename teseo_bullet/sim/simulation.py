@@ -198,6 +198,7 @@ class Simulation:
         e.resetJointState(body, self._jy, float(pose.y), 0.0)
         e.resetJointState(body, self._jsteer, wrap_angle(float(pose.heading)), 0.0)
         e.resetJointState(body, self._jturret, wrap_angle(float(turret)), 0.0)
+        self._wheel_angle = 0.0
         for j in self.robot.wheel_joints:
             e.resetJointState(body, j, 0.0, 0.0)
         self._set_velocity(0.0, 0.0, 1.0, 1.0)
@@ -290,8 +291,9 @@ class Simulation:
             emergency, bumpers = self._translate(heading, float(distance))
         end = self.true_pose()
         net = (end.x - start.x) * math.cos(heading) + (end.y - start.y) * math.sin(heading)
+        self._wheel_angle = wrap_angle(self._wheel_angle + net / self.robot.geometry.wheel_radius)
         for j in self.robot.wheel_joints:  # the wheels roll with the distance (visual only)
-            e.resetJointState(body, j, wrap_angle(net / self.robot.geometry.wheel_radius), 0.0)
+            e.resetJointState(body, j, self._wheel_angle, 0.0)
         return MotionOutcome(distance=float(net), collision=bumpers != 0, emergency=emergency, bumpers=bumpers,
                              elapsed=self.time - t0)
 
