@@ -4,33 +4,33 @@ In priority order: **avoid collision**, **move to goal**, **track object boundar
 (after Matarić 1992). Each returns one of the 16 sensor directions, a multiple of 22.5°
 relative to the goal direction, in [−180°, 180°). They are pure functions of the 40-vector
 and the odometric goal distance, plus the small memory that boundary tracking needs to be
-free of traps (the Bug leave rule of Lumelsky and Stepanov):
+free of traps (the leave rule of Lumelsky and Stepanov's Bug algorithms):
 
-* *move to goal* takes the goal direction (0°) when the robot is not tracking a boundary
-  and the goal direction is free.
-* *avoid collision* reacts when the wanted direction is blocked: it takes the free sensor
-  direction closest to it. When the goal direction gets blocked (the Bug *hit point*), it
-  turns to the free direction nearest the goal, and the side of that turn fixes, once, the
-  side on which boundary tracking keeps the obstacle (the side nearer the goal direction;
-  ties go to the half with more room, then left). With no free direction at all it takes
-  the one with the most room.
-* *track object boundary* then follows the obstacle: from the estimated heading it tries the
-  direction 90° towards the boundary, then turns away from it 22.5° at a time and takes the
-  first free direction, which hugs the boundary round convex corners (even a 5 cm door
-  frame) and out of concave pockets alike. It lets go only when the goal direction is free
-  **and** the robot is closer to the goal than at the hit point (the Bug leave rule, which
-  is what guarantees escape from concave pockets).
+* *move to goal* takes the goal direction (0°) when no boundary is being tracked and the
+  goal lane is free.
+* *avoid collision* subsumes it. When the goal lane is free but passes close to something it
+  sidesteps to the nearest roomy direction within 45°. When the goal lane is blocked — the
+  Bug *hit point* — it takes the free direction nearest the goal, and the side of that turn
+  fixes, once, the side on which tracking keeps the obstacle (the side nearer the goal
+  direction). With nothing free at all it takes the direction with the most room.
+* *track object boundary* then hugs the obstacle: from the estimated heading it tries the
+  direction 90° towards the boundary and turns away 22.5° at a time, taking the first free
+  one; round convex corners (even a 5 cm door frame) and out of concave pockets alike. It
+  lets go when the robot is closer to the goal than at the hit point and the goal lane is
+  free; closer but blocked is a new hit point. Having gone round a closed boundary (an
+  island), it leaves where that boundary came nearest the goal (Bug1).
 
-The heading is the memory's: the last action taken, corrected for the turn of the goal
-bearing during that step. The memory assumes the proposal is what was done; when something
-else acted (the learner), :meth:`Reflexes.note_action` tells it.
+A direction's *lane* is the rectangle the disc sweeps in one step along it, lengthened by a
+front margin (so the emergency routine stays quiet after the move) and widened by a side
+margin; it is *free* when no sensed obstacle point lies in it, and *roomy* when none lies in
+it with a wider margin that keeps the side readings above the safety distance. The points
+come from both rings: the sonar sees far but is specular (it misses surfaces met at grazing
+incidence, such as a thin door frame); the infrared sees only 0.6 m, with a narrow beam, but
+sees those. ``docs/env.md`` gives the design and every parameter.
 
-A direction is *free* when no sensed obstacle point lies in the rectangle the robot's disc
-sweeps during one step along it, lengthened by a front margin (so that after the move the
-emergency routine, which fires at the safety distance, stays quiet) and widened by a side
-margin. Obstacle points come from both rings: the sonar sees far but is specular (it misses
-surfaces met at grazing incidence, such as a thin door frame); the infrared sees only
-0.6 m but sees those.
+The memory's heading is the last action taken, corrected for the turn of the goal bearing
+during that step. It assumes the proposal was done; when something else acted (the learner)
+or the move was stopped, :meth:`Reflexes.note_action` tells it.
 """
 
 from __future__ import annotations
@@ -53,8 +53,8 @@ MOVE_TO_GOAL = "move_to_goal"
 TRACK_BOUNDARY = "track_boundary"
 BEHAVIOURS = (AVOID_COLLISION, MOVE_TO_GOAL, TRACK_BOUNDARY)  # priority order (paper)
 
-LEFT = 1  # the tracked obstacle is kept on the robot's left (the robot goes round it clockwise)
-RIGHT = -1  # kept on the right (the robot goes round it counter-clockwise)
+LEFT = 1  # the tracked obstacle is kept on the robot's left (the robot goes round it counter-clockwise)
+RIGHT = -1  # kept on the right (the robot goes round it clockwise)
 
 
 def wrap_deg(angle_deg: float | np.ndarray) -> float | np.ndarray:
@@ -177,13 +177,16 @@ def obstacle_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig,
     return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
 
 
-def free_directions(points: np.ndarray, cfg: ReflexConfig, side_margin_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def free_directions(
+    points: np.ndarray, cfg: ReflexConfig, side_margin_m: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Which of the 16 directions are free for one step, and the room along each (m, centre to point).
 
     Returns ``(free, room)``: ``free[k]`` is True when no point lies in the rectangle swept by
     the disc along direction k (length step + front margin beyond the radius, half-width
-    radius + side margin, ``cfg.side_margin_m`` unless ``side_margin_m`` is given); ``room[k]`` is the distance along k to the nearest point inside the
-    rectangle's width (inf when none), used when no direction is free.
+    radius + side margin, ``cfg.side_margin_m`` unless ``side_margin_m`` is given);
+    ``room[k]`` is the distance along k to the nearest point inside the rectangle's width
+    (inf when none), used when no direction is free.
     """
     phi = np.deg2rad(np.arange(N_DIRECTIONS) * DIRECTION_STEP_DEG)
     u = np.stack([np.cos(phi), np.sin(phi)], axis=1)  # (16, 2)
@@ -243,7 +246,9 @@ class Reflexes:
     tell it with :meth:`note_action` so the heading estimate stays right.
     """
 
-    def __init__(self, config: ReflexConfig = ReflexConfig(), situation_config: SituationConfig = SituationConfig()):
+    def __init__(
+        self, config: ReflexConfig = ReflexConfig(), situation_config: SituationConfig = SituationConfig()
+    ) -> None:
         self.config = config
         self.situation_config = situation_config
         self.reset()
@@ -322,6 +327,9 @@ class Reflexes:
                                                start_distance_m=d, steps=1, nearest_m=d, path=[here])
             chosen = first_free(closest_order(0, -mem.side), free, roomy, slack=2)
             behaviour = AVOID_COLLISION
+            if chosen is not None and chosen != N_DIRECTIONS // 2:
+                # A roomy direction may win on the other side of a tie: the side is the turn's.
+                mem.side = RIGHT if chosen < N_DIRECTIONS // 2 else LEFT
         elif not mem.tracking:
             chosen, behaviour = 0, MOVE_TO_GOAL
             if not roomy[0]:
@@ -337,11 +345,13 @@ class Reflexes:
             # boundary), turning 90° a step would spin on the spot, so only bend towards it.
             start = cfg.sweep_start_deg if self._boundary_near(ir_m, sonar_m, h) else cfg.lost_turn_deg
             first = direction_index(h + w * start)
-            chosen = first_free([(first - w * n) % N_DIRECTIONS for n in range(N_DIRECTIONS)], free, roomy, slack=1)
+            sweep = [(first - w * n) % N_DIRECTIONS for n in range(N_DIRECTIONS)]
+            chosen = first_free(sweep, free, roomy, slack=1)
             behaviour = TRACK_BOUNDARY
             mem.steps += 1
         if chosen is None:  # boxed in: nothing free anywhere; take the most room
-            chosen, behaviour = closest_free(free, room, 0 if heading is None else direction_index(heading), -mem.side), AVOID_COLLISION
+            wanted = 0 if heading is None else direction_index(heading)
+            chosen, behaviour = closest_free(free, room, wanted, -mem.side), AVOID_COLLISION
         action = float(DIRECTIONS_DEG[chosen])
         self._last_action_deg = action
         self._last_goal_distance_m = d
