@@ -140,8 +140,13 @@ def situation_action(ds: Any, run: int | None = None, trial: int | None = None, 
         before = [t for t in available if t <= last]
         trial = before[-1] if before else available[-1]
     sa = maps.situation_action_map(ds.controller(run, int(trial)), ds.probe(), goal_id=goal_id)
-    world = dataset_worlds(ds)[ds.manifest["world"]["name"]]
-    fig = plots.plot_situation_action_map(sa, world, title=f"Situation-action map, run {run} after trial {trial}")
+    trials = ds.trials(runs=[run])
+    world = _world_of(ds, dataset_worlds(ds), trials[trials["trial"] == int(trial)])
+    goal = sa.attrs.get("goal")
+    if goal is not None and max(abs(goal[0] - world.goal[0]), abs(goal[1] - world.goal[1])) > 1e-3:
+        world = world.with_goal(goal)  # draw the goal the probe was sensed for
+    fig = plots.plot_situation_action_map(sa, world, title=f"Situation-action map, run {run} after trial {trial}"
+                                          + (f", goal {goal_id}" if goal_id else ""))
     caption = (
         f"The greedy move (prototype + μ) of the controller after trial {trial} at each of the {len(sa)} probe "
         f"locations, sensed with the turret facing the goal; orange where no module wins and the reflexes "
@@ -200,6 +205,41 @@ def obstacle(ds: Any, run: int | None = None) -> Drawn:
     data = pd.concat([p.assign(trial=t) for (_, t), p in zip(chosen, paths.values(), strict=True)], ignore_index=True)
     caption = f"Run {run}, drawn on the world with the box ({box_world.name}): the learned path, the first trial with the box, the first after it."
     return Drawn(fig, data, caption)
+
+
+def goal_change_trajectories(ds: Any, run: int | None = None) -> Drawn:
+    """Goal change: the last path to the first goal, the first and last to the second (goal2),
+    and the first back to the first goal (goal1), each on its own trial's world."""
+    run = choose_run(ds, run)
+    trials = ds.trials(runs=[run]).sort_values("trial")
+    phase = trials["phase"].astype(str)
+    if not (phase == "goal2").any():
+        raise DatasetError(f"{ds.path}: no 'goal2' phase (experiment {ds.manifest.get('experiment')!r})")
+    picks: list[tuple[str, int]] = []
+    learn = trials[phase == learn_phase(trials)]
+    if len(learn):
+        picks.append((f"first goal, trial {int(learn['trial'].max())}", int(learn["trial"].max())))
+    goal2 = trials[phase == "goal2"]["trial"].astype(int).tolist()
+    picks.append((f"new goal (goal2), trial {goal2[0]}", goal2[0]))
+    if len(goal2) > 1:
+        picks.append((f"new goal (goal2), trial {goal2[-1]}", goal2[-1]))
+    goal1 = trials[phase == "goal1"]["trial"].astype(int).tolist()
+    if goal1:
+        picks.append((f"first goal again (goal1), trial {goal1[0]}", goal1[0]))
+    steps = ds.steps(runs=[run], trials=[t for _, t in picks], columns=TRAJECTORY_COLUMNS)
+    paths = {label: transforms.trajectory(steps, trials, run, t) for label, t in picks}
+    worlds = dataset_worlds(ds)
+    panel_worlds = []
+    for _, t in picks:
+        row = trials[trials["trial"] == t]
+        w = _world_of(ds, worlds, row)
+        goal = (float(row["goal_x"].iloc[0]), float(row["goal_y"].iloc[0]))
+        if max(abs(goal[0] - w.goal[0]), abs(goal[1] - w.goal[1])) > 1e-3:
+            w = w.with_goal(goal)
+        panel_worlds.append(w)
+    fig = plots.plot_trajectories(paths, panel_worlds)
+    data = pd.concat([p.assign(trial=t) for (_, t), p in zip(picks, paths.values(), strict=True)], ignore_index=True)
+    return Drawn(fig, data, f"Run {run}: the learned path, learning the new goal, and back to the first goal.")
 
 
 def phase_curves(ds: Any) -> Drawn:

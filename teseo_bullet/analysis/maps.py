@@ -52,6 +52,7 @@ def situation_action_map(controller: _GreedyController, probe: pd.DataFrame, *, 
     ``reflex`` (bool), ``prototype_deg``, ``mu_deg``, ``action_deg`` (= prototype + μ),
     ``direction`` (rad, world frame) and the unit vector ``u``, ``v`` along it (``nan`` where
     the reflexes act, since their move depends on their own memory, not on the network).
+    ``attrs["goal"]`` holds the probe's goal (x, y).
     """
     p = _select_goal(probe, goal_id)
     g = controller.greedy(probe_situations(p))
@@ -62,7 +63,7 @@ def situation_action_map(controller: _GreedyController, probe: pd.DataFrame, *, 
     reflex = module < 0
     bearing = p["goal_bearing"].to_numpy(np.float64)
     direction = np.where(reflex, np.nan, bearing + np.radians(action))
-    return pd.DataFrame(
+    out = pd.DataFrame(
         {
             "x": p["x"].to_numpy(np.float64),
             "y": p["y"].to_numpy(np.float64),
@@ -77,6 +78,9 @@ def situation_action_map(controller: _GreedyController, probe: pd.DataFrame, *, 
             "v": np.sin(direction),
         }
     )
+    if {"goal_x", "goal_y"} <= set(p.columns) and len(p):
+        out.attrs["goal"] = (float(p["goal_x"].iloc[0]), float(p["goal_y"].iloc[0]))
+    return out
 
 
 def module_territories(

@@ -111,15 +111,21 @@ def draw_trajectory(ax: Axes, path: pd.DataFrame, *, legend: bool = True) -> Non
         ax.legend(loc="best", fontsize=7, framealpha=0.8)
 
 
-def plot_trajectories(paths: Mapping[str, pd.DataFrame], world: Any | None = None, *, suptitle: str | None = None) -> Figure:
+def plot_trajectories(
+    paths: Mapping[str, pd.DataFrame], world: Any | Sequence[Any] | None = None, *, suptitle: str | None = None
+) -> Figure:
     """Several trial paths side by side on the world map (paper figs 5, 6 and 11).
 
     ``paths`` maps a panel title to a path table from
-    :func:`~teseo_bullet.analysis.transforms.trajectory`.
+    :func:`~teseo_bullet.analysis.transforms.trajectory`. ``world`` is one World for every
+    panel, or a sequence of one World per panel (e.g. with and without the box, or another goal).
     """
-    fig, axes = _map_figure(max(len(paths), 1), world)
-    for ax, (title, path) in zip(axes, paths.items(), strict=False):
-        _map_axes(ax, world, title)
+    per_panel = list(world) if isinstance(world, (list, tuple)) else [world] * len(paths)
+    if len(per_panel) != len(paths):
+        raise ValueError(f"plot_trajectories: {len(paths)} paths but {len(per_panel)} worlds")
+    fig, axes = _map_figure(max(len(paths), 1), per_panel[0] if per_panel else None)
+    for ax, (title, path), w in zip(axes, paths.items(), per_panel, strict=False):
+        _map_axes(ax, w, title)
         draw_trajectory(ax, path, legend=False)
     _figure_legend(fig, axes[0])
     if suptitle:

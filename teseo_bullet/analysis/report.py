@@ -128,6 +128,13 @@ def build_report(
         add("Obstacle phases", "obstacle_curves.png", figures.phase_curves(ds))
     if "goal2" in phases:
         add("Goal change", "goal_change.png", figures.phase_curves(ds))
+        add("Goal change trajectories", "goal_change_trajectories.png", figures.goal_change_trajectories(ds, chosen))
+        if has_probe(ds) and snapshot_trials(ds, chosen) and (ds.probe()["goal_id"] == 1).any():
+            mine = trials[(trials["run"] == chosen) & (trials["phase"].astype(str) == "goal2")]
+            last_goal2 = int(mine["trial"].max())
+            if last_goal2 in snapshot_trials(ds, chosen):
+                add("Situation-action map for the new goal", "situation_action_map_goal2.png",
+                    figures.situation_action(ds, chosen, last_goal2, goal_id=1))
 
     table = figures.table1(ds, robot_radius=robot_radius)
     rows = table.set_index("metric")

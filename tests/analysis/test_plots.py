@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
 from matplotlib.quiver import Quiver
@@ -35,6 +36,14 @@ def test_trajectory_tells_reflex_from_network_steps_and_marks_collisions():
     assert _line(ax, "end").get_xdata().tolist() == [4.0]
     assert [a.get_title() for a in fig.axes if a.get_visible()] == ["t1", "t2"]
     assert len(fig.legends) == 1
+    # one world per panel, e.g. another goal: each panel shows its own goal
+    office = load_world("office")
+    other = office.with_goal((1.0, 1.0))
+    fig = plots.plot_trajectories({"a": path, "b": path}, [office, other])
+    goals = [_line(ax, "goal").get_xdata().tolist() for ax in fig.axes if ax.get_visible()]
+    assert goals == [[office.goal[0]], [1.0]]
+    with pytest.raises(ValueError, match="2 paths but 1 worlds"):
+        plots.plot_trajectories({"a": path, "b": path}, [office])
 
 
 def test_learning_curves_draw_the_means_and_the_paper_marks():

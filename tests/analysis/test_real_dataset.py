@@ -89,7 +89,7 @@ print("pybullet" in sys.modules)
     assert math.isfinite(float(pd.read_csv(tmp_path / "r" / "table1.csv").set_index("metric").loc["steps", "mean"]))
 
 
-@pytest.mark.parametrize(("experiment", "extra"), [("obstacle", {"obstacle", "obstacle_curves"}), ("goal-change", {"goal_change"})])
+@pytest.mark.parametrize(("experiment", "extra"), [("obstacle", {"obstacle", "obstacle_curves"}), ("goal-change", {"goal_change", "goal_change_trajectories", "situation_action_map_goal2"})])
 def test_report_of_real_obstacle_and_goal_change_datasets(tmp_path, experiment, extra):
     out = tmp_path / experiment
     argv = ["run", experiment, "--runs", "1", "--trials", "1", "--max-steps", "8", "--seed", "5", "--quiet",

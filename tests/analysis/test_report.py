@@ -70,7 +70,7 @@ def test_report_of_the_obstacle_and_goal_change_experiments(tmp_path):
     _check_figures(report, PAPER_FIGURES | {"obstacle", "obstacle_curves"})
     gc = write_synthetic_dataset(tmp_path / "gc", runs=2, phases=GOAL_CHANGE_PHASES, snapshots=False)
     report = build_report(gc, run=1, dpi=50)
-    _check_figures(report, {"trajectories", "learning_curves", "reflex_share", "goal_change"})
+    _check_figures(report, {"trajectories", "learning_curves", "reflex_share", "goal_change", "goal_change_trajectories"})
     assert any("snapshots" in n for n in report.notes)
     assert "## Left out" in report.markdown.read_text()
 
