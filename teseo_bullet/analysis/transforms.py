@@ -70,7 +70,8 @@ def learning_curves(
     """
     _require(trials, ["run", "trial", *metrics], "learning_curves")
     t = select_phase(trials, phase)
-    grouped = t.groupby("trial", sort=True)
+    # float64 before reducing: float32 columns (e.g. reflex_share) would be averaged in float32
+    grouped = t.astype({m: np.float64 for m in metrics}).groupby("trial", sort=True)
     parts = []
     for metric in metrics:
         values = grouped[metric]
