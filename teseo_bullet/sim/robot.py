@@ -181,7 +181,11 @@ class Robot:
 
 
 def quiet(call: Callable[[], T]) -> T:
-    """Run ``call`` with the C-level stdout silenced (pybullet prints from C, e.g. one line per merged link)."""
+    """Run ``call`` with the C-level stdout silenced (pybullet prints from C, e.g. one line per merged link).
+
+    Best effort: text pybullet keeps in its own C buffer (its build-time banner) may still
+    be written when the process exits.
+    """
     import sys
 
     sys.stdout.flush()
@@ -189,22 +193,10 @@ def quiet(call: Callable[[], T]) -> T:
     try:
         with open(os.devnull, "wb") as null:
             os.dup2(null.fileno(), 1)
-            try:
-                return call()
-            finally:
-                _flush_c_stdio()  # what C buffered must reach /dev/null, not the restored stdout
+            return call()
     finally:
         os.dup2(saved, 1)
         os.close(saved)
-
-
-def _flush_c_stdio() -> None:
-    try:
-        import ctypes
-
-        ctypes.CDLL(None).fflush(None)
-    except (OSError, AttributeError):  # no C library to reach (e.g. some Windows builds): harmless
-        pass
 
 
 def rotation_time(angle: float, rate: float, accel: float) -> float:

@@ -126,7 +126,7 @@ class Simulation:
         if not isinstance(config, SimConfig):
             raise ConfigError(f"Simulation config: expected a SimConfig, got {type(config).__name__}")
         # pybullet prints its build time on import and "argv[0]=" on connecting, from C;
-        # keep a command's output to what the command says.
+        # keep a command's output to what the command says (best effort, see quiet()).
         pybullet = quiet(lambda: importlib.import_module("pybullet"))
         from pybullet_utils.bullet_client import BulletClient
 
