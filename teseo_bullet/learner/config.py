@@ -69,6 +69,10 @@ class LearnerConfig:
     zero_is_reward: bool = True
     """Whether δ = 0 exactly adapts the module as a reward (ours: True, as β of eq. 6.5 treats
     δ ≥ 0; a straight move to the goal, z = 0, inside one module is then not a failure)."""
+    critic_when_badly: bool = False
+    """Whether b_j also learns by TD(0) on a 'rather badly' step (ours; default False, as §6.3
+    lists only the topology change; §5.1 states the critic for every classified step, so True
+    is the other defensible reading)."""
     angle_unit_deg: float = 22.5
     """Unit (degrees) in which eqs. 6.7–6.8 measure l, μ and σ (ours). The chapter gives no unit;
     in degrees the actor would move μ by ~0.03° per reward, so we use one prototype spacing."""
@@ -99,7 +103,7 @@ class LearnerConfig:
         if not (isinstance(self.sigma_per_c_deg, (int, float)) and math.isfinite(self.sigma_per_c_deg)
                 and self.sigma_per_c_deg >= 0):
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
-        for name in ("k_exp_at_zero", "zero_is_reward"):
+        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
         if self.activation not in ACTIVATIONS:

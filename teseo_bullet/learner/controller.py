@@ -477,6 +477,8 @@ class Controller:
         else:
             # §6.3: misclassified — shrink the module and leave an exemplar of no module at x.
             opportunity = "badly"
+            if cfg.critic_when_badly:
+                self._b[j] += beta * delta                                              # eq. 6.5 (§5.1)
             self._decrease_d(j)
             self._add_exemplar(p.x, -1, cfg.u_radius)
         self._path_module.append(j)

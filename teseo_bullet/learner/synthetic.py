@@ -10,7 +10,9 @@ would touch an obstacle is stopped (the robot stays put, as after the emergency 
 retraction) and gets z = −3.
 
 The default world is a room with a cup-shaped obstacle open towards the start: heading
-straight for the goal leads into the cup, like the paper's dead end.
+straight for the goal leads into the cup, like the paper's dead end. ``convex_world()`` has
+only convex blocks; with ``SyntheticTask(memory=False)`` the reflexes are memoryless (turn
+left until free), which a memoryless learner can imitate consistently.
 """
 
 from __future__ import annotations
@@ -36,6 +38,11 @@ def _default_boxes() -> tuple[tuple[float, float, float, float], ...]:
         (2.8, 1.4, 4.6, 1.7),   # its south arm
         (6.0, 0.0, 6.4, 1.6),   # a block by the south wall
     )
+
+
+def convex_world() -> SyntheticWorld:
+    """A room with two convex blocks and no concave pocket: memoryless reflexes suffice here."""
+    return SyntheticWorld(boxes=((3.0, 1.6, 3.6, 4.6), (5.0, 0.0, 5.4, 2.6)))
 
 
 @dataclass(frozen=True)
@@ -95,12 +102,13 @@ class SyntheticTask:
     """The synthetic world with sensing, motion, reinforcement and the reflexes."""
 
     def __init__(self, world: SyntheticWorld | None = None, *, reflex_margin_m: float = 0.25,
-                 avoid_distance_m: float = 0.2, track_range_m: float = 0.6,
+                 avoid_distance_m: float = 0.2, track_range_m: float = 0.6, memory: bool = True,
                  reinforcement_config: ReinforcementConfig | None = None) -> None:
         self.world = SyntheticWorld() if world is None else world
         self.reflex_margin_m = reflex_margin_m      # clearance the reflexes keep while moving
         self.avoid_distance_m = avoid_distance_m    # closer than this, avoid-collision takes over
         self.track_range_m = track_range_m          # no obstacle this near: the tracked boundary is lost
+        self.memory = memory                        # Bug-style memory; False: turn left until free
         self.rcfg = ReinforcementConfig() if reinforcement_config is None else reinforcement_config
         self.scfg = SituationConfig(ir_max_range_m=self.world.ir_max_m, sonar_max_range_m=self.world.sonar_max_m)
         self._boxes = self.world.all_boxes()
@@ -194,10 +202,14 @@ class SyntheticTask:
             self._tracking = False
         # 2. Move to goal: the way to the goal is free, and (while tracking) we are closer than at the hit point.
         reach = dist <= self.world.step_m
-        if (safe[0] or reach) and (not self._tracking or dist < self._hit_distance - 1e-9):
+        if (safe[0] or reach) and (not self.memory or not self._tracking or dist < self._hit_distance - 1e-9):
             self._tracking = False
             return 0.0, "move_to_goal"
         # 3. Track the boundary, keeping the obstacle on one side (Bug-style memory).
+        if not self.memory:
+            # Memoryless: the first safe direction counter-clockwise from the goal (obstacle on the right).
+            k = next((i for i in range(1, N_DIRECTIONS) if safe[i]), int(np.argmax(free)))
+            return wrap_deg(k * DIRECTION_STEP_DEG), "track_boundary"
         if not self._tracking:
             self._tracking = True
             self._hit_distance = dist

@@ -232,3 +232,12 @@ def test_reflex_direction_must_be_one_of_the_sixteen():
         ctl.decide([0.0, 0.0], 10.0, "move_to_goal", -1.0)
     ctl.decide([0.0, 0.0], 180.0, "move_to_goal", -1.0)      # 180° is the direction −180°
     assert ctl.pa_deg[0] == -180.0
+
+
+def test_critic_on_badly_steps_is_an_option():
+    ctl = build([[0.0, 0.0]], [0], [4.0], b=[-1.0], d=[0.4], c=[1], pa_deg=[0.0], critic_when_badly=True)
+    ctl.decide([0.1, 0.0], 90.0, None, -9.0)
+    lr = ctl.learn(-2.0, FAR, -1.0)                            # δ = −2
+    assert lr.opportunity == "badly"
+    assert ctl.b[0] == pytest.approx(-1.0 + 0.075 * -2.0)
+    assert ctl.n_exemplars == 2 and ctl.exemplar_module[1] == -1

@@ -1,0 +1,97 @@
+"""The synthetic navigation task: analytic geometry, sensing, motion, reflexes, and learning runs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from teseo_bullet.learner import Controller, LearnerConfig
+from teseo_bullet.learner.synthetic import (SyntheticTask, SyntheticWorld, convex_world, ray_box_distances,
+                                            run)
+
+
+def test_ray_box_distances_are_analytic():
+    box = np.array([[1.0, -1.0, 2.0, 1.0]])
+    dirs = np.array([[1.0, 0.0], [-1.0, 0.0], [math.sqrt(0.5), math.sqrt(0.5)], [0.0, 1.0]])
+    d = ray_box_distances(np.array([0.0, 0.0]), dirs, box)
+    assert d[0] == pytest.approx(1.0)
+    assert d[1] == math.inf
+    assert d[2] == pytest.approx(math.sqrt(2.0))          # grazes the corner (1, 1)
+    assert d[3] == math.inf
+    assert ray_box_distances(np.array([1.5, 0.0]), dirs[:1], box)[0] == 0.0   # starting inside
+
+
+def test_situation_of_the_start_is_the_40_vector_of_analytic_ranges():
+    task = SyntheticTask()
+    x, info = task.reset()                                 # at (1, 3), goal (7.2, 3) straight east
+    assert x.shape == (40,)
+    # front: the cup's back wall at x = 4.3 → 3.3 m from the centre, 3.1 m from the surface
+    assert x[16] == pytest.approx(3.1 / 6.5, abs=1e-6) and x[0] == 1.0
+    # back: the west wall at x = 0 → 0.8 m from the surface (beyond the IR's 0.6 m)
+    assert x[8] == 1.0 and x[24] == pytest.approx(0.8 / 6.5, abs=1e-6)
+    assert info["goal_distance"] == pytest.approx(6.2)
+    assert info["b_estimate"] == pytest.approx(-0.15 * 6.2 / 0.25 - (1 - 3.1 / 6.5), abs=1e-6)
+    g = math.exp(-6.2 / 3.0) * 7                           # goal coding: units k/7, half-width 1/7
+    expected = np.maximum(0.0, 1.0 - np.abs(g - np.arange(8)))
+    np.testing.assert_allclose(x[32:], expected, atol=1e-6)
+
+
+def test_a_step_moves_a_quarter_metre_and_a_blocked_step_stays_with_worst_reinforcement():
+    task = SyntheticTask(SyntheticWorld(boxes=((2.0, 0.0, 2.5, 6.0),)))   # a wall 1 m east of the start
+    task.reset()
+    _, z, reached, info = task.step(0.0)                   # to (1.25, 3): 0.55 m from the surface
+    np.testing.assert_allclose(task.state.position, [1.25, 3.0])
+    assert not reached and info["collision"] == 0.0 and z == 0.0
+    _, z, _, info = task.step(0.0)                         # to (1.5, 3): 0.3 m, proximity (0.5 − 0.3)/0.35
+    assert info["min_range"] == pytest.approx(0.3) and z == pytest.approx(-0.2 / 0.35)
+    _, z, _, info = task.step(0.0)                         # to (1.75, 3): 0.05 m < safety 0.15 m
+    np.testing.assert_allclose(task.state.position, [1.75, 3.0])
+    assert info["collision"] == 0.0 and z == -3.0
+    _, z, _, info = task.step(0.0)                         # 0.05 m of free travel < 0.25 m: stopped
+    np.testing.assert_allclose(task.state.position, [1.75, 3.0])
+    assert info["collision"] == 1.0 and z == -3.0
+    _, z, _, info = task.step(180.0)                       # backing off is free; |α| = 180° costs 1
+    np.testing.assert_allclose(task.state.position, [1.5, 3.0])
+    assert z == pytest.approx(-1.0 - 0.2 / 0.35)
+
+
+def test_reflexes_alone_reach_the_goal_from_everywhere():
+    for world in (SyntheticWorld(), convex_world()):
+        for sx in np.arange(0.5, 7.6, 1.0):
+            for sy in np.arange(0.5, 5.6, 1.0):
+                task = SyntheticTask(SyntheticWorld(boxes=world.boxes, start=(sx, sy)))
+                if task.clearance(np.array([[sx, sy]]))[0] < 0.3:
+                    continue
+                task.reset()
+                for _ in range(300):
+                    reflex_deg, _ = task.reflex()
+                    _, _, reached, info = task.step(reflex_deg)
+                    assert info["collision"] == 0.0
+                    if reached:
+                        break
+                assert reached, (world.boxes, sx, sy)
+
+
+def test_learning_runs_hand_control_from_reflexes_to_the_network_without_getting_lost():
+    """Ten runs of 15 trials on the convex world with memoryless reflexes.
+
+    What holds: every trial reaches the goal, and the network takes over — the share of
+    reflex steps falls by more than half from trial 1 to trials 10–15 — while the trials stay
+    within 1.5× the first one's length. (The issue's target, ≥ 30 % fewer steps, is not met
+    here: see docs/learner.md, "Synthetic task".)
+    """
+    steps, reflex = [], []
+    for seed in range(10):
+        ctl = Controller(LearnerConfig(), np.random.default_rng(seed))
+        results = run(ctl, 15, task=SyntheticTask(convex_world(), memory=False))
+        assert all(r.reached for r in results), seed
+        steps.append([r.steps for r in results])
+        reflex.append([r.reflex_steps for r in results])
+    steps, reflex = np.array(steps, float), np.array(reflex, float)
+    share_first = (reflex[:, 0] / steps[:, 0]).mean()
+    share_late = (reflex[:, 9:] / steps[:, 9:]).mean()
+    assert share_first > 0.5
+    assert share_late < 0.5 * share_first
+    assert steps[:, 9:].mean() < 1.5 * steps[:, 0].mean()
