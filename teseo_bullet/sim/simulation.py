@@ -373,6 +373,12 @@ class Simulation:
                         bumpers |= mask
                         if mask and target != 0.0 and self._contact_ahead(ux, uy):
                             break  # retracting into something: stop here
+        if since_check:  # the last substeps since a check: a bumper pressed now still counts
+            x, y, _ = self._xy_turret()
+            mask = self._bumpers(x, y)
+            bumpers |= mask
+            if mask and guard is not None:
+                return True, bumpers
         return False, bumpers
 
     def _contact_ahead(self, ux: float, uy: float) -> bool:
