@@ -284,10 +284,10 @@ class Controller:
         approx += self._sqnorm[:n]
         approx += float(x @ x)
         limit = self._radius[:n] + extra if extra else self._radius[:n]
-        cand = np.flatnonzero(approx < limit * limit + _SCREEN_SLACK)
+        cand = (approx < limit * limit + _SCREEN_SLACK).nonzero()[0]
         diff = self._centres[cand] - x
-        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-        return cand, dist
+        diff *= diff
+        return cand, np.sqrt(np.add.reduce(diff, axis=1))
 
     def _activation(self, dist: np.ndarray, radius: np.ndarray) -> np.ndarray:
         """a = max(0, 1 − r/d) (linear) or max(0, 1 − (r/d)²): 1 at the centre, 0 outside."""
@@ -309,7 +309,7 @@ class Controller:
         """Activations of exemplars near x and the most active one (−1 if none is active)."""
         cand, dist = self._near(x, extra)
         act = self._activation(dist, self._radius[cand])
-        pos = np.flatnonzero(act > 0.0)
+        pos = (act > 0.0).nonzero()[0]
         if pos.size == 0:
             return cand, dist, act, pos, -1
         return cand, dist, act, pos, int(cand[pos[self._most_active(act[pos])]])
@@ -458,7 +458,7 @@ class Controller:
             v = self._centres[members]
             v += cfg.eta * a[:, None] * (p.x - v)                                       # eq. 6.6
             self._centres[members] = v
-            self._sqnorm[members] = np.einsum("ij,ij->i", v, v)
+            self._sqnorm[members] = np.add.reduce(v * v, axis=1)
             if p.sigma > 0.0:
                 # eq. 6.8 in units of angle_unit_deg, converted back to degrees for w.
                 alpha = cfg.alpha_reward if delta > 0.0 else cfg.alpha_penalty
@@ -538,7 +538,8 @@ class Controller:
                 ri, ci = np.nonzero(approx < (r * r)[None, :] + _SCREEN_SLACK)
                 diff = Xb[ri] - C[ci]
                 act = np.zeros((Xb.shape[0], n))
-                act[ri, ci] = self._activation(np.sqrt(np.einsum("ij,ij->i", diff, diff)), r[ci])
+                diff *= diff  # the same expression as _near, so greedy and decide agree bit for bit
+                act[ri, ci] = self._activation(np.sqrt(np.add.reduce(diff, axis=1)), r[ci])
                 win = n - 1 - np.argmax(act[:, ::-1], axis=1)   # ties: most recent exemplar
                 has = act[np.arange(Xb.shape[0]), win] > 0.0
                 mod = np.where(has, em[win], -1)
