@@ -177,8 +177,19 @@ def obstacle_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig,
     return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
 
 
+_UNIT = np.stack([np.cos(np.deg2rad(DIRECTIONS_DEG)), np.sin(np.deg2rad(DIRECTIONS_DEG))], axis=1)  # (16, 2)
+
+
+def lane_geometry(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(along, across), each (M, 16): every point's coordinates along and across every direction."""
+    along = points @ _UNIT.T
+    across = np.abs(points[:, :1] * _UNIT[None, :, 1] - points[:, 1:2] * _UNIT[None, :, 0])
+    return along, across
+
+
 def free_directions(
-    points: np.ndarray, cfg: ReflexConfig, side_margin_m: float | None = None
+    points: np.ndarray, cfg: ReflexConfig, side_margin_m: float | None = None,
+    geometry: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Which of the 16 directions are free for one step, and the room along each (m, centre to point).
 
@@ -186,14 +197,12 @@ def free_directions(
     the disc along direction k (length step + front margin beyond the radius, half-width
     radius + side margin, ``cfg.side_margin_m`` unless ``side_margin_m`` is given);
     ``room[k]`` is the distance along k to the nearest point inside the rectangle's width
-    (inf when none), used when no direction is free.
+    (inf when none), used when no direction is free. ``geometry`` may pass
+    :func:`lane_geometry` of the points, computed once for several margins.
     """
-    phi = np.deg2rad(np.arange(N_DIRECTIONS) * DIRECTION_STEP_DEG)
-    u = np.stack([np.cos(phi), np.sin(phi)], axis=1)  # (16, 2)
     if len(points) == 0:
         return np.ones(N_DIRECTIONS, dtype=bool), np.full(N_DIRECTIONS, np.inf)
-    along = points @ u.T  # (M, 16)
-    across = np.abs(points[:, :1] * u[None, :, 1] - points[:, 1:2] * u[None, :, 0])
+    along, across = lane_geometry(points) if geometry is None else geometry
     margin = cfg.side_margin_m if side_margin_m is None else side_margin_m
     in_lane = (across < cfg.robot_radius_m + margin) & (along > 0)
     reach = cfg.robot_radius_m + cfg.step_m + cfg.front_margin_m
@@ -294,8 +303,9 @@ class Reflexes:
             raise ValueError(f"goal distance must be finite, got {goal_distance_m!r}")
         ir_m, sonar_m = ranges_m(x, self.situation_config)
         points = obstacle_points(ir_m, sonar_m, self.situation_config, cfg.robot_radius_m)
-        free, room = free_directions(points, cfg)
-        roomy, _ = free_directions(points, cfg, side_margin_m=cfg.comfort_margin_m)
+        geometry = lane_geometry(points) if len(points) else None
+        free, room = free_directions(points, cfg, geometry=geometry)
+        roomy, _ = free_directions(points, cfg, cfg.comfort_margin_m, geometry)
         heading = self.heading_deg(d)
         mem = self.memory
         if heading is not None and self._stopped:
@@ -307,8 +317,8 @@ class Reflexes:
 
         if mem.tracking:
             mem.nearest_m = min(mem.nearest_m, d)
-            if not mem.looped and any(math.hypot(here[0] - p[0], here[1] - p[1]) < cfg.loop_radius_m
-                                      for p in mem.path[: max(0, len(mem.path) - cfg.loop_min_steps)]):
+            earlier = np.asarray(mem.path[: max(0, len(mem.path) - cfg.loop_min_steps)]).reshape(-1, 2)
+            if not mem.looped and np.any(np.hypot(earlier[:, 0] - here[0], earlier[:, 1] - here[1]) < cfg.loop_radius_m):
                 # Gone round a closed boundary without getting closer than the hit point:
                 # leave where this boundary comes nearest the goal (Bug1).
                 mem.looped = True
