@@ -25,7 +25,7 @@ from teseo_bullet.sim.types import Pose, wrap_angle
 from teseo_bullet.task.reflexes import ReflexConfig, Reflexes
 from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, reinforcement
 from teseo_bullet.task.situation import N_SITUATION, SONAR_SLICE, SituationConfig, situation
-from teseo_bullet.world import World, load_world
+from teseo_bullet.world import ROBOT_RADIUS, World, load_world
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,9 @@ class OfficeEnvConfig:
             the readings' maximum ranges come from ``sim.sensing`` so the two cannot disagree.
         step_m: how far one decision translates, m (paper: 0.25 m).
         start_region: world region that ``random_start`` samples free starts from (ours: "office").
+        start_clearance_m: a random start keeps at least this gap, m, between the base and any
+            obstacle (ours: 0.05 m). A start touching a wall presses a bumper, and the
+            emergency routine then stops every move before it begins.
         render_width, render_height: pixels of the ``rgb_array`` image (ours: 320 × 240).
     """
 
@@ -56,6 +59,7 @@ class OfficeEnvConfig:
     goal_decay_m: float = 3.0
     step_m: float = 0.25
     start_region: str = "office"
+    start_clearance_m: float = 0.05
     render_width: int = 320
     render_height: int = 240
 
@@ -66,6 +70,9 @@ class OfficeEnvConfig:
                 raise ConfigError(f"OfficeEnvConfig.{name}: expected a {cls.__name__}, got {type(getattr(self, name)).__name__}")
         if not (isinstance(self.step_m, (int, float)) and math.isfinite(self.step_m) and self.step_m > 0):
             raise ConfigError(f"OfficeEnvConfig.step_m: must be a finite number > 0, got {self.step_m!r}")
+        c = self.start_clearance_m
+        if not (isinstance(c, (int, float)) and math.isfinite(c) and c >= 0):
+            raise ConfigError(f"OfficeEnvConfig.start_clearance_m: must be a finite number >= 0, got {c!r}")
         for name in ("render_width", "render_height"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 16:
@@ -282,7 +289,8 @@ class OfficeEnv(gym.Env):
         if options.get("random_start"):
             from teseo_bullet.planning import sample_free_start
 
-            start = sample_free_start(self.world, self.config.start_region, start_rng)
+            start = sample_free_start(self.world, self.config.start_region, start_rng,
+                                      robot_radius=ROBOT_RADIUS + self.config.start_clearance_m)
         elif "start" in options:
             start = self._pose_option(options["start"], "start")
         else:
