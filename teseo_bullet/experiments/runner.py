@@ -208,7 +208,7 @@ def _run_trial(env: Any, learner: Any, steps: Recorder, run: int, trial: int, ph
             "n_exemplars": learner.n_exemplars, "n_modules": learner.n_modules,
             "collision": bool(next_info["collision"]), "emergency": bool(next_info["emergency"]),
             "bumpers": int(next_info["bumpers"]), "min_range": next_info["min_range"],
-            "terminated": bool(terminated), "truncated": truncated,
+            "terminated": bool(terminated), "truncated": truncated, "opportunity": lrn.opportunity,
         })
         total += float(z)
         path += math.hypot(float(next_info["x"]) - float(info["x"]), float(next_info["y"]) - float(info["y"]))

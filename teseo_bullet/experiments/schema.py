@@ -50,6 +50,8 @@ STEPS_SCHEMA = pa.schema(
         pa.field("min_range", _f32, nullable=False),
         pa.field("terminated", pa.bool_(), nullable=False),
         pa.field("truncated", pa.bool_(), nullable=False),
+        # added after the agreed layout (so last): which learning case this step was
+        pa.field("opportunity", _dict_str, nullable=False),
     ]
 )
 

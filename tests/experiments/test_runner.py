@@ -335,3 +335,20 @@ def test_ctrl_c_on_a_worker_pool_keeps_completed_runs(small_dataset, tmp_path):
                 assert (out / rel).read_bytes() == (small_dataset / rel).read_bytes()
     assert run_cli("run", *SMALL_ARGS, "--workers", "2", "--out", str(out), "--resume") == 0
     assert dataset_files(out) == dataset_files(small_dataset)
+
+
+def test_opportunity_column_matches_the_decisions(small_dataset):
+    steps = Dataset(small_dataset).steps(columns=["source", "opportunity", "n_exemplars", "run", "trial"])
+    assert set(steps["opportunity"]) <= {"unexperienced", "within", "badly"}
+    # §6.1: a reflex step is an unexperienced situation, and a network step never is
+    reflex = steps["source"] == "reflex"
+    assert (steps.loc[reflex, "opportunity"] == "unexperienced").all()
+    assert (steps.loc[~reflex, "opportunity"] != "unexperienced").all()
+    # 'badly' adds one exemplar (of no module), 'within' none, growth one or none (when it
+    # assigns an existing exemplar of no module)
+    for _, g in steps.groupby("run"):
+        added = np.diff(g["n_exemplars"].to_numpy())
+        kind = g["opportunity"].to_numpy()[1:]
+        assert (added[kind == "badly"] == 1).all()
+        assert (added[kind == "within"] == 0).all()
+        assert np.isin(added[kind == "unexperienced"], [0, 1]).all()

@@ -29,7 +29,8 @@ def _step_row(i: int, trial: int = 1) -> dict:
     row.update(run=3, trial=trial, step=i, phase="learn", source="reflex" if i % 2 else "network",
                reflex="move_to_goal" if i % 2 else None, t=0.5 * i, x=0.1 * i, reward=-0.25 * i,
                collision=bool(i % 3 == 0), emergency=False, terminated=False, truncated=False,
-               bumpers=(1 << 19) | i, module=-1 if i % 2 else 4)
+               bumpers=(1 << 19) | i, module=-1 if i % 2 else 4,
+               opportunity="unexperienced" if i % 2 else "within")
     row["situation"] = np.linspace(0, 1, 40) * (i + 1) / 10
     return row
 
