@@ -28,7 +28,22 @@ OBSTACLE_PHASES: tuple[tuple[str, int], ...] = (("learn", 3), ("obstacle", 1), (
 GOAL_CHANGE_PHASES: tuple[tuple[str, int], ...] = (("learn", 3), ("goal2", 2), ("goal1", 1))
 
 
+def _default(field: pa.Field) -> Any:
+    """A filler for a column added to the layout after this helper was written."""
+    if field.nullable:
+        return None
+    if pa.types.is_string(field.type):
+        return ""
+    if pa.types.is_boolean(field.type):
+        return False
+    return 0
+
+
 def _table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
+    # The layout may gain columns (never lose them): fill the ones this helper does not know.
+    for field in schema:
+        if field.name not in df.columns:
+            df[field.name] = _default(field)
     return pa.Table.from_pandas(df[[f.name for f in schema]], schema=schema, preserve_index=False)
 
 
@@ -134,6 +149,7 @@ def write_synthetic_dataset(
                         "n_exemplars": int(n_ex[k]), "n_modules": int((n_ex[k] + 1) // 2),
                         "collision": bool(collision[k]), "emergency": bool(emergency[k]), "bumpers": 0,
                         "min_range": min_range[k], "terminated": k == n_steps - 1, "truncated": False,
+                        "opportunity": "unexperienced" if reflex[k] else "within",
                     }
                     row.update({c: v for c, v in zip(SITUATION_COLUMNS, rng.uniform(size=40), strict=True)})
                     step_rows.append(row)
