@@ -117,16 +117,18 @@ def run_local(tree: Any, world_texts: dict, tasks: Sequence[Task], workers: int,
 
 
 def run_ray(tree: Any, world_texts: dict, tasks: Sequence[Task], address: str | None,
-            on_result: ResultCallback, on_progress: ProgressCallback) -> None:
+            on_result: ResultCallback, on_progress: ProgressCallback, workers: int | None = None) -> None:
     """Run ``tasks`` as Ray tasks (one CPU each) on the cluster at ``address``.
 
-    With no address and no Ray already initialised in this process, a local Ray is started.
+    With no address and no Ray already initialised in this process, a local Ray is started
+    with ``workers`` CPUs (default: all).
     """
     ray = import_ray()
     from ray.util.queue import Queue
 
     if not ray.is_initialized():
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        local = {"num_cpus": workers} if address is None and workers is not None else {}
+        ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
     q = Queue()
     remote = ray.remote(num_cpus=1)(_ray_execute)
     tree_ref = ray.put(tree)

@@ -27,7 +27,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="decision steps after which a trial is truncated (default 300)")
     parser.add_argument("--out", type=Path, default=None, help="dataset folder (default: datasets/EXPERIMENT)")
     parser.add_argument("--workers", type=int, default=None,
-                        help="local worker processes (default: min(runs, CPU count)); 1 = in this process")
+                        help="local worker processes (default: min(runs, CPU count)); 1 = in this process; "
+                             "with --backend ray and no --ray-address, the CPUs of the local Ray")
     parser.add_argument("--backend", default="local", help="local (process pool, default) or ray")
     parser.add_argument("--ray-address", default=None, help="Ray cluster address (default: start a local Ray)")
     group = parser.add_mutually_exclusive_group()

@@ -438,7 +438,7 @@ def execute_plan(tree: TeseoConfig, plan: Plan, *, workers: int | None = None, b
     bar = _Bar(len(plan.todo_runs) * total_trials(exp), exp.runs, exp.runs - len(plan.todo_runs), show_progress)
     try:
         if backend == "ray":
-            backends.run_ray(tree, world_texts, tasks, ray_address, on_result, bar.trial)
+            backends.run_ray(tree, world_texts, tasks, ray_address, on_result, bar.trial, workers)
         else:
             backends.run_local(tree, world_texts, tasks, n_workers, on_result, bar.trial)
     finally:
