@@ -22,6 +22,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="numbers of exemplars to time (default: 100 1000 10000)")
     parser.add_argument("--steps", type=int, default=2000, help="decide+learn pairs timed per size (default 2000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic controller and situations")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="time each case this many times and report the fastest (default 3): "
+                             "other processes only ever add time")
 
 
 def _controller(n: int, rng: np.random.Generator):
@@ -67,12 +70,13 @@ def time_reflex(n: int, steps: int, seed: int) -> float:
 def main(args: argparse.Namespace) -> int:
     from teseo_bullet.errors import ConfigError
 
-    if args.steps < 1 or any(n < 1 for n in args.sizes):
-        raise ConfigError("bench learner: --steps and every --sizes value must be ≥ 1")
-    print("exemplars   network decide+learn (µs)   reflex decide+learn (µs)")
+    if args.steps < 1 or args.repeats < 1 or any(n < 1 for n in args.sizes):
+        raise ConfigError("bench learner: --steps, --repeats and every --sizes value must be ≥ 1")
+    print(f"best of {args.repeats}; µs per decide + learn")
+    print("exemplars   network (a module wins)   reflex (growth adds one)")
     for n in args.sizes:
-        net, n_after = time_network(n, args.steps, args.seed)
+        net = min(time_network(n, args.steps, args.seed)[0] for _ in range(args.repeats))
         # The reflex path grows the network by one exemplar per step: time fewer steps.
-        ref = time_reflex(n, max(20, min(args.steps, n // 5)), args.seed)
-        print(f"{n:>9,}   {net:>26.1f}   {ref:>24.1f}")
+        ref = min(time_reflex(n, max(20, min(args.steps, n // 5)), args.seed) for _ in range(args.repeats))
+        print(f"{n:>9,}   {net:>21.1f}   {ref:>24.1f}")
     return 0
