@@ -443,8 +443,6 @@ def execute_plan(tree: TeseoConfig, plan: Plan, *, workers: int | None = None, b
             backends.run_local(tree, world_texts, tasks, n_workers, on_result, bar.trial)
     finally:
         bar.close()
-    if not plan.need_probe and PROBE_PATH not in manifest["files"]:
-        raise DatasetError(f"{out}: probe grid missing")  # pragma: no cover - plan guarantees it
     manifest["timing"]["total_seconds"] = round(time.perf_counter() - started, 3)
     manifest["timing"]["workers"] = n_workers if backend == "local" else "ray"
     write_manifest(out, manifest)
