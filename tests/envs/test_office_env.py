@@ -14,6 +14,7 @@ import teseo_bullet
 from teseo_bullet.envs.cli import run_trial
 from teseo_bullet.envs.office import OfficeEnv
 from teseo_bullet.errors import ConfigError, WorldError
+from teseo_bullet.task.reinforcement import b_estimate
 
 INFO_KEYS = {
     "x", "y", "heading", "odo_x", "odo_y", "odo_heading", "goal_x", "goal_y", "goal_distance", "t",
@@ -77,6 +78,16 @@ def test_spaces_and_info(env):
     assert set(info) == INFO_KEYS and -3.0 <= z <= 0.0 and trunc is False
     assert info["reflex_action"] == pytest.approx(info["reflex_action_deg"] / 180.0)
     assert info["reflex"] in ("avoid_collision", "move_to_goal", "track_boundary")
+    assert info["b_estimate"] == pytest.approx(b_estimate(info["goal_distance"], float(obs[16])), abs=1e-12)
+    assert info["goal_distance"] == pytest.approx(math.hypot(info["goal_x"] - info["odo_x"], info["goal_y"] - info["odo_y"]))
+
+
+def test_without_noise_the_seed_does_not_matter():
+    e = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
+    try:
+        assert rollout(e, 1, 10).tobytes() == rollout(e, 2, 10).tobytes()
+    finally:
+        e.close()
 
 
 def test_same_seed_same_observations_bit_for_bit(env):

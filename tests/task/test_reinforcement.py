@@ -1,6 +1,8 @@
 """z (SPEC §5) and b̂ (SPEC §7) on hand-computed numbers."""
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from teseo_bullet.errors import ConfigError
 from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, proximity, reinforcement
@@ -44,3 +46,10 @@ def test_config_validation():
         ReinforcementConfig(step_m=0.0)
     with pytest.raises(ValueError):
         reinforcement(float("nan"), 1.0, False, False)
+
+
+@given(a=st.floats(-180, 180), r=st.floats(0, 10), c=st.booleans(), e=st.booleans())
+def test_z_always_in_range(a, r, c, e):
+    z = reinforcement(a, r, c, e)
+    assert -3.0 <= z <= 0.0
+    assert (z == -3.0) == (c or e or r < 0.15)
