@@ -352,3 +352,15 @@ def test_opportunity_column_matches_the_decisions(small_dataset):
         assert (added[kind == "badly"] == 1).all()
         assert (added[kind == "within"] == 0).all()
         assert np.isin(added[kind == "unexperienced"], [0, 1]).all()
+
+
+def test_loader_imports_no_pybullet(small_dataset):
+    code = (
+        "import sys\n"
+        "from teseo_bullet.experiments.dataset import Dataset\n"
+        f"ds = Dataset({str(small_dataset)!r})\n"
+        "ds.steps(runs=[0]); ds.trials(); ds.probe(); ds.controller(0, 1); ds.world()\n"
+        "print('pybullet' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
