@@ -1,9 +1,13 @@
 """A World's obstacles as static PyBullet bodies (mass 0), plus an optional visual floor.
 
-All obstacles form ONE static body with a compound collision shape (one child box or
-cylinder per obstacle). Bullet refreshes the bounding box of every collision object at every
-substep, static ones included, so 27 separate bodies made a substep of the office cost
-~28 us against ~10 us for one compound body; rays and contacts are as exact either way.
+The obstacles form as few static bodies as possible, each with a compound collision shape
+of up to ``MAX_CHILDREN`` children (one box or cylinder per obstacle, in world order).
+Bullet refreshes the bounding box of every collision object at every substep, static ones
+included, so 27 separate bodies made a substep of the office cost ~28 us against ~10 us for
+one compound body; rays and contacts are as exact either way. PyBullet's
+``createCollisionShapeArray`` silently keeps only its first 16 children (measured with
+pybullet 3.2.7: 17, 21 or 40 shapes give 16), hence the chunks, and the child count of
+every body is checked after it is built.
 Coloured visual shapes are separate bodies without collision shapes, created only when
 something is rendered (:func:`add_visuals`), so a headless simulation never pays for them.
 """
@@ -31,14 +35,16 @@ KIND_RGBA = {
     "box": (0.85, 0.55, 0.20, 1.0),
 }
 FLOOR_RGBA = (0.62, 0.64, 0.62, 1.0)
+# The most children PyBullet keeps in one createCollisionShapeArray (see the module docstring).
+MAX_CHILDREN = 16
 
 
 @dataclass
 class Scene:
     """The PyBullet side of a world."""
 
-    body: int  # the static compound body of all obstacles (-1 for a world without obstacles)
-    names: tuple[str, ...]  # obstacle names, in world (= compound child) order
+    bodies: tuple[int, ...]  # the static compound bodies: obstacles [16 k, 16 k + 16) are children of body k
+    names: tuple[str, ...]  # obstacle names, in world order
     visuals: bool = False  # whether the coloured visual bodies exist yet
 
 
@@ -51,32 +57,39 @@ def _geometry(obstacle: Obstacle) -> tuple[str, list[float], float, float]:
 
 
 def build_scene(client: BulletClient, world: World) -> Scene:
-    """Create the static compound body of ``world``'s obstacles in ``client``.
+    """Create the static compound bodies of ``world``'s obstacles in ``client``.
 
-    The body is put in collision group ``OBSTACLE_COLLISION_GROUP`` with a mask holding the
-    rays' group and the robot's, so both the range rays and the robot meet it (see robot.py).
+    Every body is put in collision group ``OBSTACLE_COLLISION_GROUP`` with a mask holding
+    the rays' group and the robot's, so both the range rays and the robot meet it (see
+    robot.py). Raises ``RuntimeError`` if PyBullet dropped a child shape.
     """
     import pybullet
 
-    if not world.obstacles:
-        return Scene(body=-1, names=())
     kinds = {"box": pybullet.GEOM_BOX, "cylinder": pybullet.GEOM_CYLINDER}
-    types, half, radii, lengths, positions, orientations = [], [], [], [], [], []
-    for ob in world.obstacles:
-        shape, h, r, length = _geometry(ob)
-        types.append(kinds[shape])
-        half.append(h)
-        radii.append(r)
-        lengths.append(length)
-        positions.append([ob.center[0], ob.center[1], 0.5 * ob.height])
-        orientations.append(client.getQuaternionFromEuler([0.0, 0.0, ob.yaw]))
-    col = client.createCollisionShapeArray(shapeTypes=types, halfExtents=half, radii=radii, lengths=lengths,
-                                           collisionFramePositions=positions,
-                                           collisionFrameOrientations=orientations)
-    body = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col, baseVisualShapeIndex=-1,
-                                  basePosition=[0.0, 0.0, 0.0])
-    client.setCollisionFilterGroupMask(body, -1, OBSTACLE_COLLISION_GROUP, OBSTACLE_MASK)
-    return Scene(body=body, names=tuple(ob.name for ob in world.obstacles))
+    bodies = []
+    for first in range(0, len(world.obstacles), MAX_CHILDREN):
+        chunk = world.obstacles[first:first + MAX_CHILDREN]
+        types, half, radii, lengths, positions, orientations = [], [], [], [], [], []
+        for ob in chunk:
+            shape, h, r, length = _geometry(ob)
+            types.append(kinds[shape])
+            half.append(h)
+            radii.append(r)
+            lengths.append(length)
+            positions.append([ob.center[0], ob.center[1], 0.5 * ob.height])
+            orientations.append(client.getQuaternionFromEuler([0.0, 0.0, ob.yaw]))
+        col = client.createCollisionShapeArray(shapeTypes=types, halfExtents=half, radii=radii, lengths=lengths,
+                                               collisionFramePositions=positions,
+                                               collisionFrameOrientations=orientations)
+        body = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col, baseVisualShapeIndex=-1,
+                                      basePosition=[0.0, 0.0, 0.0])
+        built = len(client.getCollisionShapeData(body, -1))
+        if built != len(chunk):  # an engine limit, not a user mistake: fail loudly, never lose an obstacle
+            raise RuntimeError(f"PyBullet built {built} of {len(chunk)} collision shapes for obstacles "
+                               f"{chunk[0].name!r}..{chunk[-1].name!r}")
+        client.setCollisionFilterGroupMask(body, -1, OBSTACLE_COLLISION_GROUP, OBSTACLE_MASK)
+        bodies.append(body)
+    return Scene(bodies=tuple(bodies), names=tuple(ob.name for ob in world.obstacles))
 
 
 def add_visuals(client: BulletClient, world: World, scene: Scene, *, floor: bool = True) -> None:

@@ -226,8 +226,8 @@ class Simulation:
         name is that of the obstacle nearest to the robot's centre.
         """
         best = 0.1
-        if self.scene.body >= 0:
-            for pt in self._engine.getClosestPoints(self.robot.body, self.scene.body, 0.1) or ():
+        for body in self.scene.bodies:
+            for pt in self._engine.getClosestPoints(self.robot.body, body, 0.1) or ():
                 best = min(best, float(pt[8]))
         if best >= 0.1:
             return 0.1, ""

@@ -182,7 +182,7 @@ def test_rays_skip_the_robot_but_the_robot_still_collides() -> None:
     with Simulation(single_wall_world([touching])) as sim:
         sim.reset(Pose(0.223, 0.0, 0.0), 0.0)  # 3 mm overlap: allowed by reset, a contact
         hit = sim._engine.rayTestBatch([[0.0 + 0.223, 0.0, 0.67]], [[2.0, 0.0, 0.67]], collisionFilterMask=RAY_GROUP)[0]
-        assert hit[0] == sim.scene.body and hit[3][0] == pytest.approx(0.45, abs=1e-6)
+        assert hit[0] in sim.scene.bodies and hit[3][0] == pytest.approx(0.45, abs=1e-6)
         assert sim.sense(None).bumpers == 1
         assert sim._engine.getContactPoints(bodyA=sim.robot.body, linkIndexA=sim.robot.link["base_link"])
         assert pybullet.isConnected(physicsClientId=sim._client._client)
