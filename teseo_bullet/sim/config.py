@@ -111,6 +111,9 @@ class MotionConfig:
     check_substeps: int = 12  # substeps between emergency checks: 12/128 s = 10.7 Hz >= 10 Hz (ours, SPEC §3)
     safety_distance: float = 0.15  # m from the robot's surface (ours, SPEC §3)
     front_half_angle_deg: float = 45.0  # a sensor within this of the travel direction faces it (ours)
+    # A pressed bumper arc stops a move only if its centre is less than this off the travel
+    # direction; a contact behind or beside never stops a move away from it (ours; 180 = every arc).
+    bumper_stop_half_angle_deg: float = 90.0
     max_retract: float = 0.25  # m, the most the emergency routine backs off in one step (ours, SPEC §3)
     retract_margin: float = 0.02  # m retracted past the safety distance, so the robot ends clear (ours)
     minor_axis_force: float = 0.05  # force floor of the lesser prismatic axis, fraction of the major (ours)
@@ -127,6 +130,7 @@ class MotionConfig:
                               f"({self.check_substeps} substeps at {self.physics_rate_hz:g} Hz)")
         _check(n, "safety_distance", self.safety_distance, 0.0, lo_open=True)
         _check(n, "front_half_angle_deg", self.front_half_angle_deg, 0.0, 180.0)
+        _check(n, "bumper_stop_half_angle_deg", self.bumper_stop_half_angle_deg, 0.0, 180.0, lo_open=True)
         _check(n, "max_retract", self.max_retract, 0.0)
         _check(n, "retract_margin", self.retract_margin, 0.0)
         _check(n, "minor_axis_force", self.minor_axis_force, 0.0, 1.0, lo_open=True)
@@ -143,6 +147,11 @@ class MotionConfig:
     def front_half_angle(self) -> float:
         """rad."""
         return math.radians(self.front_half_angle_deg)
+
+    @property
+    def bumper_stop_half_angle(self) -> float:
+        """rad."""
+        return math.radians(self.bumper_stop_half_angle_deg)
 
 
 @dataclass(frozen=True)

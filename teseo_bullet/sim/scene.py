@@ -89,6 +89,13 @@ def build_scene(client: BulletClient, world: World) -> Scene:
                                f"{chunk[0].name!r}..{chunk[-1].name!r}")
         client.setCollisionFilterGroupMask(body, -1, OBSTACLE_COLLISION_GROUP, OBSTACLE_MASK)
         bodies.append(body)
+    # The obstacles' group and mask share the rays' bit (robot.py), so Bullet's group/mask
+    # filter lets two obstacle bodies collide with each other: walls and the door frames set
+    # into them made 24 static-static contacts in the office, ~7 us per substep (measured).
+    # Static bodies never need each other's contacts; disable every such pair explicitly.
+    for i, a in enumerate(bodies):
+        for b in bodies[i + 1:]:
+            client.setCollisionFilterPair(a, b, -1, -1, 0)
     return Scene(bodies=tuple(bodies), names=tuple(ob.name for ob in world.obstacles))
 
 

@@ -172,8 +172,25 @@ def bumper_mask(contacts: Sequence[tuple], x: float, y: float, n_arcs: int, tole
     return mask
 
 
+def arcs_facing(direction: float, n_arcs: int, half_angle: float) -> int:
+    """Bit mask of the bumper arcs whose centre is less than ``half_angle`` (rad) off ``direction`` (world, rad).
+
+    These are the arcs whose contact stops a move along ``direction``; an arc exactly
+    ``half_angle`` off (beside the robot, at the default 90 deg) does not count, and a
+    ``half_angle`` of pi or more selects every arc.
+    """
+    if half_angle >= np.pi:
+        return (1 << n_arcs) - 1
+    width = 2.0 * np.pi / n_arcs
+    rel = (np.arange(n_arcs) * width - direction + np.pi) % (2.0 * np.pi) - np.pi
+    mask = 0
+    for k in np.flatnonzero(np.abs(rel) < half_angle - 1e-9):
+        mask |= 1 << int(k)
+    return mask
+
+
 class GuardRays:
-    """The emergency routine's rays: the facing sensors' rays, fixed relative to the robot for one translation.
+    """The emergency routine's view of one travel direction: the facing sensors' rays and bumper arcs.
 
     The turret does not turn while the base translates, so the rays' offsets from the base
     centre are computed once per translation; each check (>= 10 Hz) then only adds the base
@@ -181,7 +198,8 @@ class GuardRays:
     than the general numpy path.
     """
 
-    def __init__(self, plan: RayPlan, turret: float, sonar_from: int, cfg: SensingConfig) -> None:
+    def __init__(self, plan: RayPlan, turret: float, sonar_from: int, cfg: SensingConfig, stop_arcs: int) -> None:
+        self.stop_arcs = stop_arcs  # bumper arcs facing the travel direction (see arcs_facing)
         starts, ends, unit = plan.segments(0.0, 0.0, turret)
         self.starts = [tuple(p) for p in starts.tolist()]
         self.ends = [tuple(p) for p in ends.tolist()]

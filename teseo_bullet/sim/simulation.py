@@ -13,8 +13,8 @@ One decision step, :meth:`Simulation.move`, does what the real robot does:
    the robot, nothing teleports.
 3. **Emergency routine**, every ``check_substeps`` substeps (>= 10 Hz of simulated time):
    if a range sensor facing the travel direction reads closer than the safety distance, or
-   a bumper is pressed, brake, then retract back along the path until clear (at most
-   ``max_retract``), in physics too.
+   a bumper arc facing it is pressed, brake, then retract back along the path until clear
+   (at most ``max_retract``), in physics too, the retraction guarded the same way.
 
 Only this module (and its siblings in ``sim/``) imports pybullet. Each Simulation owns one
 ``BulletClient``, so several live in one process without interfering.
@@ -338,21 +338,20 @@ class Simulation:
         n_brake = math.ceil(v_top / (a * self._dt)) + 2  # + 2: let the motor settle to rest
         return n_drive, n_brake
 
-    def _run(self, ux: float, uy: float, d: float, guard: sensing.GuardRays | None) -> tuple[bool, int]:
-        """Drive ``d`` m along (ux, uy) in physics; with ``guard`` (the facing sensors) run the emergency checks.
+    def _run(self, ux: float, uy: float, d: float, guard: sensing.GuardRays) -> tuple[bool, int]:
+        """Drive ``d`` m along (ux, uy) in physics, with the emergency checks of ``guard`` (that direction's).
 
-        Returns (stopped by a check, OR of the bumper masks seen at the checks).
+        Returns (stopped by a check, OR of the bumper masks seen at the checks). A stopped
+        run returns at once, still moving: the caller brakes.
         """
         v = self.config.robot.cruise_speed
         fx, fy = self._forces(ux, uy)
         n_drive, n_brake = self._profile(d, v)
         check_every = self.config.motion.check_substeps
-        bumpers, since_check = 0, 0
-        if guard is not None:
-            tripped, mask, _ = self._check(guard)
-            bumpers |= mask
-            if tripped:
-                return True, bumpers
+        tripped, bumpers, _ = self._check(guard)
+        if tripped:
+            return True, bumpers
+        since_check = 0
         for target, n in ((v, n_drive), (0.0, n_brake)):
             self._set_velocity(target * ux, target * uy, fx, fy)
             while n > 0:
@@ -362,77 +361,86 @@ class Simulation:
                 since_check += k
                 if since_check == check_every:
                     since_check = 0
-                    if guard is not None:
-                        tripped, mask, _ = self._check(guard)
-                        bumpers |= mask
-                        if tripped:
-                            return True, bumpers
-                    else:
-                        x, y, _ = self._xy_turret()
-                        mask = self._bumpers(x, y)
-                        bumpers |= mask
-                        if mask and target != 0.0 and self._contact_ahead(ux, uy):
-                            break  # retracting into something: stop here
+                    tripped, mask, _ = self._check(guard)
+                    bumpers |= mask
+                    if tripped:
+                        return True, bumpers
         if since_check:  # the last substeps since a check: a bumper pressed now still counts
             x, y, _ = self._xy_turret()
             mask = self._bumpers(x, y)
             bumpers |= mask
-            if mask and guard is not None:
+            if mask & guard.stop_arcs:
                 return True, bumpers
         return False, bumpers
-
-    def _contact_ahead(self, ux: float, uy: float) -> bool:
-        x, y, _ = self._xy_turret()
-        tol = self.config.sensing.bumper_contact_tolerance
-        for c in self._engine.getContactPoints(bodyA=self.robot.body, linkIndexA=self._base) or ():
-            if c[8] <= tol and (c[5][0] - x) * ux + (c[5][1] - y) * uy > 0.0:
-                return True
-        return False
 
     def _facing(self, direction: float, turret: float) -> np.ndarray:
         """Boolean mask over the guard plan's sensors that face ``direction`` (world, rad)."""
         rel = (turret + self._guard_yaw - direction + math.pi) % (2.0 * math.pi) - math.pi
         return np.abs(rel) <= self.config.motion.front_half_angle + 1e-9
 
+    def _guard(self, direction: float, turret: float) -> sensing.GuardRays:
+        """The emergency routine's rays and bumper arcs for travel along ``direction`` (world, rad)."""
+        stop_arcs = sensing.arcs_facing(direction, self.config.sensing.bumper_arcs,
+                                        self.config.motion.bumper_stop_half_angle)
+        return sensing.GuardRays(self._guard_plan.select(self._facing(direction, turret)), turret, self._n_ir,
+                                 self.config.sensing, stop_arcs)
+
     def _check(self, guard: sensing.GuardRays) -> tuple[bool, int, float]:
-        """The emergency check: (trip?, bumper mask, nearest facing reading in m, 0 for a contact)."""
+        """The emergency check: (trip?, bumper mask, nearest facing reading in m, 0 for a facing contact).
+
+        Every pressed arc is reported in the mask, but only an arc facing the travel
+        direction trips the check: a contact behind or beside the robot must not stop it
+        moving away (SPEC §3: the bumper "fires" for the move it would obstruct).
+        """
         (x, _, _, _), (y, _, _, _) = self._engine.getJointStates(self.robot.body, [self._jx, self._jy])
         mask = self._bumpers(x, y)
-        nearest = 0.0 if mask else guard.nearest(self._engine.rayTestBatch, x, y)
+        if mask & guard.stop_arcs:
+            return True, mask, 0.0
+        nearest = guard.nearest(self._engine.rayTestBatch, x, y)
         return (nearest < self.config.motion.safety_distance), mask, nearest
 
+    def _brake(self, ux: float, uy: float) -> None:
+        """Brake to rest at the acceleration limit (the motors already push that hard at most)."""
+        fx, fy = self._forces(ux, uy)
+        self._set_velocity(0.0, 0.0, fx, fy)
+        vx, vy = (st[1] for st in self._engine.getJointStates(self.robot.body, [self._jx, self._jy]))
+        self._step(math.ceil(math.hypot(vx, vy) / (self.config.robot.max_accel * self._dt)) + 2)
+
     def _translate(self, heading: float, distance: float) -> tuple[bool, int]:
-        """Translate with the emergency routine; returns (emergency, bumper mask)."""
+        """Translate with the emergency routine; returns (emergency, bumper mask).
+
+        The retraction is itself a guarded move, backwards: the sensors and bumper arcs
+        facing the way back stop it (then it brakes and ends), so it never drives the robot
+        into what is behind it.
+        """
         m = self.config.motion
         direction = heading if distance > 0 else heading + math.pi
         ux, uy = math.cos(direction), math.sin(direction)
         turret = self.turret_angle()
-        guard = sensing.GuardRays(self._guard_plan.select(self._facing(direction, turret)), turret, self._n_ir,
-                                  self.config.sensing)
+        guard = self._guard(direction, turret)
         emergency, bumpers = self._run(ux, uy, abs(distance), guard)
         if not emergency:
             return False, bumpers
-        # Brake at the acceleration limit (the motors already push that hard at most).
-        fx, fy = self._forces(ux, uy)
-        self._set_velocity(0.0, 0.0, fx, fy)
-        vx, vy = (st[1] for st in self._engine.getJointStates(self.robot.body, [self._jx, self._jy]))
-        speed = math.hypot(vx, vy)
-        self._step(math.ceil(speed / (self.config.robot.max_accel * self._dt)) + 2)
+        self._brake(ux, uy)
+        back = self._guard(direction + math.pi, turret)
         retracted = 0.0
         for _ in range(4):  # retract until clear, in at most a few moves
             tripped, mask, nearest = self._check(guard)
             bumpers |= mask
-            if not tripped and nearest >= m.safety_distance:
+            if not tripped:
                 break
-            need = m.safety_distance + m.retract_margin - nearest
-            step = min(need, m.max_retract - retracted)
+            step = min(m.safety_distance + m.retract_margin - nearest, m.max_retract - retracted)
             if step < 1e-3:
                 break
             x0, y0, _ = self._xy_turret()
-            _, mask = self._run(-ux, -uy, step, None)
+            blocked, mask = self._run(-ux, -uy, step, back)
             bumpers |= mask
+            if blocked:
+                self._brake(-ux, -uy)
             x1, y1, _ = self._xy_turret()
             retracted += max(0.0, -((x1 - x0) * ux + (y1 - y0) * uy))
+            if blocked:
+                break
         return True, bumpers
 
     # ------------------------------------------------------------------------- rendering

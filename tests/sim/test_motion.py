@@ -203,3 +203,79 @@ def test_every_engine_call_advances_exactly_its_substeps(sim) -> None:
         sim._step(n)
         n_total += n
         assert sim.true_pose().x - x0 == pytest.approx(0.1 * n_total / 128, abs=1e-9)
+
+
+# ------------------------------------------------------------------ bumpers and direction
+# The west wall's inner face is x = 0; a robot touching it presses arc 10 (world 180 deg).
+WEST_ARC = 1 << 10
+
+
+@pytest.mark.parametrize("travel_deg,turret_offset_deg", [(0.0, 0.0), (45.0, 0.0), (-45.0, 0.0), (80.0, 0.0),
+                                                          (90.0, 11.25), (-90.0, -11.25)])
+def test_touching_a_wall_the_robot_moves_away_or_along_it_without_an_emergency(
+        sim, travel_deg: float, turret_offset_deg: float) -> None:
+    # Travel 0 deg = directly away from the wall (east), 90 deg = along it (beside). At 90 deg
+    # the turret is turned half a sensor spacing so that no facing IR ray meets the wall
+    # within the safety distance: only the bumper rule is under test there.
+    heading = math.radians(travel_deg)
+    sim.reset(Pose(R + 0.0005, 2.0, heading), heading + math.radians(turret_offset_deg))
+    assert sim.sense(None).bumpers == WEST_ARC  # the contact is real
+    out = sim.move(0.0, 0.0, 0.25)
+    assert not out.emergency
+    assert out.distance == pytest.approx(0.25, abs=0.003)
+    assert out.collision and out.bumpers == WEST_ARC  # the pressed arc is still reported
+    p = sim.true_pose()
+    assert p.x - R == pytest.approx(0.0005 + 0.25 * math.cos(heading), abs=0.003)
+    assert sim.penetration()[0] > -0.002
+
+
+@pytest.mark.parametrize("travel_deg", [180.0, 135.0, -150.0])
+def test_touching_a_wall_moving_into_it_is_an_emergency_and_ends_clear(sim, travel_deg: float) -> None:
+    heading = math.radians(travel_deg)
+    sim.reset(Pose(R + 0.0005, 2.0, heading), heading)
+    out = sim.move(0.0, 0.0, 0.25)
+    assert out.emergency and out.collision and out.bumpers & WEST_ARC
+    assert sim.penetration()[0] > 0.0 and sim.sense(None).bumpers == 0  # clear, never inside
+    if travel_deg == 180.0:  # straight back out: to the safety distance + margin
+        assert 0.15 <= sim.true_pose().x - R <= 0.15 + 0.02 + 0.01
+
+
+def test_the_retraction_never_drives_into_the_obstacle_behind() -> None:
+    # A 0.5805 m wide corridor: the robot touches its east wall (0.5 mm) with its west wall
+    # 0.12 m behind, nearer than the safety distance. Driving east is an emergency; backing
+    # off 0.17 m, as the routine would in the open, would drive it into the west wall.
+    width = 0.12 + 2 * R + 0.0005
+    with Simulation(room(width, 3.0, start=(0.12 + R, 1.5, 0.0))) as s:
+        s.reset(Pose(0.12 + R, 1.5, 0.0), 0.0)
+        assert s.sense(None).bumpers == 1  # touching the east wall (arc 0)
+        out = s.move(0.0, 0.0, 0.25)
+        assert out.emergency and out.collision
+        assert out.bumpers & WEST_ARC == 0  # the west wall was never touched
+        assert s.true_pose().x - R >= 0.12 - 1e-3 and s.penetration()[0] > -0.002
+    # With the west wall 0.3 m behind, the retraction starts and stops short of it.
+    wide = 0.3 + 2 * R + 0.0005
+    with Simulation(room(wide, 3.0, start=(0.3 + R, 1.5, 0.0))) as s:
+        out = s.move(0.0, 0.0, 0.25)
+        assert out.emergency and out.bumpers & WEST_ARC == 0
+        back_gap = s.true_pose().x - R
+        assert 0.0 < back_gap < 0.3 - 0.05  # it did retract, and stopped clear of the west wall
+        assert s.penetration()[0] > 0.0
+
+
+def test_a_bumper_stops_a_move_only_when_its_arc_faces_the_travel_direction() -> None:
+    from teseo_bullet.sim import sensing
+
+    def arcs(mask: int) -> list[int]:
+        return [k for k in range(20) if mask >> k & 1]
+
+    half = math.radians(90)
+    # Arc k is centred at 18 k deg: travelling along +x, arcs -4..4 are within 90 deg
+    # (arc 5 at exactly 90 deg is beside, not ahead).
+    assert arcs(sensing.arcs_facing(0.0, 20, half)) == [0, 1, 2, 3, 4, 16, 17, 18, 19]
+    assert arcs(sensing.arcs_facing(math.pi, 20, half)) == list(range(6, 15))
+    # 5.73 deg: centres -72 .. 90 deg are 77.7 .. 84.3 deg off at most: arcs -4 .. 5.
+    assert arcs(sensing.arcs_facing(0.1, 20, half)) == [0, 1, 2, 3, 4, 5, 16, 17, 18, 19]
+    assert arcs(sensing.arcs_facing(-7.0 * math.pi, 20, half)) == list(range(6, 15))  # any angle, wrapped
+    assert sensing.arcs_facing(1.0, 20, math.pi) == (1 << 20) - 1  # 180 deg: every arc
+    with pytest.raises(ConfigError, match="bumper_stop_half_angle_deg"):
+        MotionConfig(bumper_stop_half_angle_deg=0.0)

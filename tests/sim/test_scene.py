@@ -121,6 +121,17 @@ def test_a_world_of_n_obstacles_has_all_of_them(n: int) -> None:
             assert 0.15 <= face - (sim.true_pose().x + R) <= 0.18, ob.name
 
 
+def test_the_obstacle_bodies_never_collide_with_each_other() -> None:
+    # Obstacles overlap (door frames set into walls); contacts between the static bodies
+    # would be computed at every substep for nothing (they cost ~7 us per substep).
+    with Simulation(load_world("office")) as sim:
+        assert len(sim.scene.bodies) == 2
+        sim.move(0.0, 0.0, 0.25)
+        c = sim._client
+        for a in sim.scene.bodies:
+            assert all(pt[2] == sim.robot.body for pt in c.getContactPoints(bodyA=a)), "static-static contact"
+
+
 def test_a_world_without_obstacles_has_an_empty_scene() -> None:
     empty = World(name="empty", source="<tests>", sha256="0" * 64, bounds=(-5.0, -5.0, 5.0, 5.0), obstacles=(),
                   start=(0.0, 0.0, 0.0), goal=(4.0, 4.0), goal_radius=0.25, regions={})
