@@ -8,7 +8,12 @@ from pathlib import Path
 
 def urdf_path(name: str = "nomad200.urdf") -> Path:
     """Path of a file in the shipped robot description (``urdf/`` in the source tree)."""
-    return Path(str(resources.files("teseo_bullet.urdf").joinpath(name)))
+    try:
+        return Path(str(resources.files("teseo_bullet.urdf").joinpath(name)))
+    except ModuleNotFoundError:
+        # Imported from a source checkout that is not installed editable (e.g. a notebook
+        # started in the repository root): the description is the top-level urdf/ folder.
+        return Path(__file__).resolve().parent.parent / "urdf" / name
 
 
 def worlds_dir() -> Path:
