@@ -164,11 +164,18 @@ def test_random_start_and_goal_options(env):
 
 
 def test_rgb_array_render():
-    e = OfficeEnv(render_mode="rgb_array")
+    # check_env's render check, for the one mode a headless machine can open (see above).
+    from gymnasium.utils.passive_env_checker import env_render_passive_checker
+
+    e = gymnasium.make(teseo_bullet.ENV_ID, render_mode="rgb_array")
     try:
         e.reset(seed=0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            env_render_passive_checker(e.unwrapped)
         img = e.render()
-        assert img.shape == (e.config.render_height, e.config.render_width, 3) and img.dtype == np.uint8
+        assert img.shape == (e.unwrapped.config.render_height, e.unwrapped.config.render_width, 3)
+        assert img.dtype == np.uint8 and img.std() > 0  # a real picture, not a blank frame
     finally:
         e.close()
 
