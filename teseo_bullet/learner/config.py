@@ -73,6 +73,11 @@ class LearnerConfig:
     """Whether b_j also learns by TD(0) on a 'rather badly' step (ours; default False, as §6.3
     lists only the topology change; §5.1 states the critic for every classified step, so True
     is the other defensible reading)."""
+    stuck_c: int = 0
+    """When c_j reaches stuck_c (> 0) on a penalty, the step is also treated as 'rather badly'
+    (§6.3: an exemplar of no module is left at x, so the reflexes act there next time) and c_j
+    is reset to 0 (ours; 0 = off, the paper's rules). With σ = 0 it is what ends a cycle the
+    modules would otherwise repeat forever; see docs/learner.md, "The office"."""
     angle_unit_deg: float = 22.5
     """Unit (degrees) in which eqs. 6.7–6.8 measure l, μ and σ (ours). The chapter gives no unit;
     in degrees the actor would move μ by ~0.03° per reward, so we use one prototype spacing."""
@@ -103,6 +108,8 @@ class LearnerConfig:
         if not (isinstance(self.sigma_per_c_deg, (int, float)) and math.isfinite(self.sigma_per_c_deg)
                 and self.sigma_per_c_deg >= 0):
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
+        if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
+            raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
         for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")

@@ -474,6 +474,12 @@ class Controller:
             else:             # penalty
                 self._c[j] += 1
                 self._decrease_d(j)
+                if cfg.stuck_c > 0 and self._c[j] >= cfg.stuck_c:
+                    # stuck: stuck_c uses without improvement — hand the situation back to the
+                    # reflexes as §6.3 does (an unassigned exemplar at x) and start counting again.
+                    self._c[j] = 0
+                    self._add_exemplar(p.x, -1, cfg.u_radius)
+                    opportunity = "stuck"
         else:
             # §6.3: misclassified — shrink the module and leave an exemplar of no module at x.
             opportunity = "badly"
