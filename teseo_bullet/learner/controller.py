@@ -87,6 +87,7 @@ class Controller:
         self._path_action: list[float] = []
         self._path_z: list[float] = []
         self._pending: _Pending | None = None
+        self._x_shape = (n_in,)
 
     # ------------------------------------------------------------------ read-only state
     @property
@@ -268,7 +269,7 @@ class Controller:
     # ------------------------------------------------------------------ activations
     def _check_x(self, x: Any, name: str) -> np.ndarray:
         arr = np.asarray(x, dtype=np.float64)
-        if arr.shape != (self._config.n_inputs,):
+        if arr.shape != self._x_shape:
             raise ValueError(f"{name} must have shape ({self._config.n_inputs},), got {arr.shape}")
         if not math.isfinite(float(arr.sum())):  # one reduction catches NaN and infinity
             raise ValueError(f"{name} contains NaN or infinity")
@@ -293,8 +294,10 @@ class Controller:
         """a = max(0, 1 − r/d) (linear) or max(0, 1 − (r/d)²): 1 at the centre, 0 outside."""
         ratio = dist / radius
         if self._config.activation == "quadratic":
-            ratio = ratio * ratio
-        return np.maximum(0.0, 1.0 - ratio)
+            ratio *= ratio
+        # In place: the same arithmetic as max(0, 1 − ratio) without two temporaries.
+        np.subtract(1.0, ratio, out=ratio)
+        return np.maximum(ratio, 0.0, out=ratio)
 
     @staticmethod
     def _most_active(act: np.ndarray) -> int:
@@ -303,7 +306,7 @@ class Controller:
         Preferring the newest exemplar on a tie is what lets an exemplar of §6.3, created at
         exactly a situation an older exemplar is centred on, be "the closest exemplar".
         """
-        return int(act.shape[0] - 1 - np.argmax(act[::-1]))
+        return act.shape[0] - 1 - int(act[::-1].argmax())
 
     def _classify(self, x: np.ndarray, extra: float = 0.0):
         """Activations of exemplars near x and the most active one (−1 if none is active)."""
