@@ -195,7 +195,7 @@ def test_office_door_frame_is_thin_and_the_straight_line_leads_into_the_pocket(b
     frames = [o for o in w.obstacles if o.kind == "door_frame" and o.name.startswith("door_frame")]
     assert len(frames) == 2 and all(o.size[0] == 0.05 for o in frames)
     gap = (frames[1].center[0] - frames[1].size[0] / 2) - (frames[0].center[0] + frames[0].size[0] / 2)
-    assert gap == pytest.approx(0.85)
+    assert gap == pytest.approx(0.95)
     # heading straight for the goal: the first thing hit is the furniture pocket
     s, g = np.array(w.start[:2]), np.array(w.goal)
     t = np.linspace(0.0, 1.0, 4001)[:, None]

@@ -23,7 +23,7 @@ from teseo_bullet.errors import ConfigError
 from teseo_bullet.sim.config import OdometryConfig, SimConfig
 from teseo_bullet.sim.types import Pose, wrap_angle
 from teseo_bullet.task.reflexes import ReflexConfig, Reflexes
-from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, reinforcement
+from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, reinforcement
 from teseo_bullet.task.situation import N_SITUATION, SONAR_SLICE, SituationConfig, situation
 from teseo_bullet.world import ROBOT_RADIUS, World, load_world
 
@@ -122,8 +122,10 @@ class OfficeEnv(gym.Env):
     ## Rewards
 
     The paper's reinforcement z ∈ [−3, 0] (SPEC §5): −3 after a collision, an emergency stop,
-    or a range reading below the safety distance; otherwise −|α|/180° − proximity, with
-    proximity rising from 0 to 1 as the smallest range falls from 0.5 m to 0.15 m.
+    or a range reading below the safety distance (0.15 m); otherwise −|α|/180° − proximity,
+    with proximity rising from 0 to 1 as the smallest range falls from 0.3 m to 0.15 m. Both
+    rules look at the sensors facing the move (within 45° of it, as the emergency routine
+    does): walls beside the path cost nothing.
 
     ## Episode end
 
@@ -134,7 +136,8 @@ class OfficeEnv(gym.Env):
 
     Every step and at reset: ``x, y, heading`` (true pose), ``odo_x, odo_y, odo_heading``,
     ``goal_x, goal_y, goal_distance`` (odometric), ``t`` (simulated s), ``collision,
-    emergency, bumpers`` (of the last move), ``min_range`` (m), ``reflex_action`` (α / 180° of
+    emergency, bumpers`` (of the last move), ``min_range`` (m, all 32 sensors), ``facing_range``
+    (m, the sensors facing the move: what z looks at), ``reflex_action`` (α / 180° of
     what the reflexes would do now), ``reflex_action_deg``, ``reflex`` (the behaviour that
     decided), ``b_estimate`` (b̂ of this situation, SPEC §7), ``reached``.
 
@@ -247,10 +250,12 @@ class OfficeEnv(gym.Env):
         d, _ = self._goal_vector()
         x = situation(readings.ir, readings.sonar, d, self._situation_config)
         min_range = float(min(np.min(readings.ir), np.min(readings.sonar)))
+        rc = self.config.reinforcement
+        facing = facing_min_range(readings.ir, readings.sonar, alpha_deg, rc)
         collision = bool(outcome.collision) if outcome is not None else False
         emergency = bool(outcome.emergency) if outcome is not None else False
         bumpers = int(outcome.bumpers) if outcome is not None else int(readings.bumpers)
-        z = reinforcement(alpha_deg, min_range, collision, emergency, self.config.reinforcement)
+        z = reinforcement(alpha_deg, facing, collision, emergency, rc)
         proposal = self._reflexes.propose(x, d)
         true = self._sim.true_pose()
         odo = self._odometry.pose
@@ -260,7 +265,7 @@ class OfficeEnv(gym.Env):
             "odo_x": odo.x, "odo_y": odo.y, "odo_heading": odo.heading,
             "goal_x": float(self._goal[0]), "goal_y": float(self._goal[1]), "goal_distance": d,
             "t": float(self._sim.time),
-            "collision": collision, "emergency": emergency, "bumpers": bumpers, "min_range": min_range,
+            "collision": collision, "emergency": emergency, "bumpers": bumpers, "min_range": min_range, "facing_range": facing,
             "reflex_action": proposal.action_deg / 180.0, "reflex_action_deg": proposal.action_deg,
             "reflex": proposal.behaviour,
             "b_estimate": b_estimate(d, float(x[SONAR_SLICE][0]), self.config.reinforcement),

@@ -15,6 +15,7 @@ from teseo_bullet.errors import ConfigError
 
 ACTIVATIONS = ("linear", "quadratic")
 OVERLAP_TESTS = ("spheres", "centre")
+TD_MODES = ("step", "module")
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,15 @@ class LearnerConfig:
     (§6.3: an exemplar of no module is left at x, so the reflexes act there next time) and c_j
     is reset to 0 (ours; 0 = off, the paper's rules). With σ = 0 it is what ends a cycle the
     modules would otherwise repeat forever; see docs/learner.md, "The office"."""
+    td_mode: str = "step"
+    """What one TD transition is (ours). 'step' (the chapter read literally): every decision,
+    δ = z + b_i − b_j even when the next situation is won by the same module, so a module that
+    spans k consecutive steps sees δ = z ≤ 0 on k − 1 of them and is penalised (c_j grows, d_j
+    shrinks) for merely continuing. 'module': a module's consecutive steps form one transition
+    — z accumulates while the next situation stays with j, and the learning step runs once,
+    with δ = Σz + b_i − b_j, when another module (or the reflexes) takes over or when a step
+    alone costs less than k_z (a collision or an emergency stop ends it at once); the goal replay
+    groups the path the same way. See docs/learner.md, "TD transitions"."""
     angle_unit_deg: float = 22.5
     """Unit (degrees) in which eqs. 6.7–6.8 measure l, μ and σ (ours). The chapter gives no unit;
     in degrees the actor would move μ by ~0.03° per reward, so we use one prototype spacing."""
@@ -118,6 +128,8 @@ class LearnerConfig:
         if self.growth_overlap not in OVERLAP_TESTS:
             raise ConfigError(
                 f"learner config: growth_overlap must be one of {OVERLAP_TESTS}, got {self.growth_overlap!r}")
+        if self.td_mode not in TD_MODES:
+            raise ConfigError(f"learner config: td_mode must be one of {TD_MODES}, got {self.td_mode!r}")
         if self.unassigned_radius is not None:
             positive("unassigned_radius")
         if not (isinstance(self.d_max, (int, float)) and self.d_max >= self.k_d):

@@ -87,6 +87,7 @@ class Controller:
         self._path_action: list[float] = []
         self._path_z: list[float] = []
         self._pending: _Pending | None = None
+        self._carry_z = 0.0  # td_mode 'module': z accumulated while the same module continues
         self._x_shape = (n_in,)
 
     # ------------------------------------------------------------------ read-only state
@@ -422,15 +423,15 @@ class Controller:
         return int(mods[pos[np.argmin(dist[pos])]])
 
     # ------------------------------------------------------------------ learn
-    def _winner_value(self, x_next: np.ndarray, b_estimate_next: float) -> float:
-        """b_i(t): b of the module winning the next situation, else the caller's estimate."""
+    def _winner_value(self, x_next: np.ndarray, b_estimate_next: float) -> tuple[float, int]:
+        """(b_i(t), i): b of the module i winning the next situation, else (the caller's estimate, −1)."""
         *_, winner = self._classify(x_next)
         i = int(self._ex_module[winner]) if winner >= 0 else -1
-        if i >= 0:
-            return float(self._b[i])
         if not math.isfinite(float(b_estimate_next)):
             raise ValueError(f"b_estimate_next must be finite, got {b_estimate_next!r}")
-        return float(b_estimate_next)
+        if i >= 0:
+            return float(self._b[i]), i
+        return float(b_estimate_next), -1
 
     def _decrease_d(self, j: int) -> None:
         """§6.2/§6.3: d_j −= d_step while d_j > k_d/2, never below k_d/2."""
@@ -449,7 +450,20 @@ class Controller:
         x_next = self._check_x(x_next, "x_next")
         cfg = self._config
         j = p.module
-        delta = z + self._winner_value(x_next, b_estimate_next) - float(self._b[j])   # eq. 6.5's bracket
+        b_next, i = self._winner_value(x_next, b_estimate_next)
+        if cfg.td_mode == "module" and i == j and z >= cfg.k_z:
+            # The same module continues: no transition yet; its z waits for the one that ends it.
+            # A step that alone costs less than k_z (a collision, an emergency stop) always
+            # ends the transition, so a module cannot keep driving into an obstacle unjudged.
+            self._carry_z += z
+            self._path_module.append(j)
+            self._path_action.append(p.action_deg)
+            self._path_z.append(z)
+            self._pending = None
+            return Learning(td_error=z, opportunity="continued", b_value=float(self._b[j]), module=j)
+        z_total = z + self._carry_z
+        self._carry_z = 0.0
+        delta = z_total + b_next - float(self._b[j])   # eq. 6.5's bracket
         beta = cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty
         if p.kind == "reflex":
             # §6.1: the module growth put the situation into is j(t); only its b learns.
@@ -505,6 +519,7 @@ class Controller:
         self._path_action.clear()
         self._path_z.clear()
         self._pending = None
+        self._carry_z = 0.0
 
     def _replay(self) -> None:
         """§6.4, from the last step back to the first, pa_j before b_j at every step.
@@ -515,13 +530,22 @@ class Controller:
         """
         cfg = self._config
         v_next = 0.0
-        for t in range(len(self._path_module) - 1, -1, -1):
+        t = len(self._path_module) - 1
+        while t >= 0:
             j = self._path_module[t]
-            delta = self._path_z[t] + v_next - float(self._b[j])
+            z = self._path_z[t]
+            if cfg.td_mode == "module":
+                # One transition per run of consecutive steps of j: their z summed; pa follows
+                # the action that entered the run (its first step).
+                while t > 0 and self._path_module[t - 1] == j:
+                    t -= 1
+                    z += self._path_z[t]
+            delta = z + v_next - float(self._b[j])
             if delta >= cfg.k_z:
                 self._pa[j] = self._closer_prototype(self._path_action[t], int(self._pa[j]))
             self._b[j] += (cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty) * delta
             v_next = float(self._b[j])
+            t -= 1
 
     # ------------------------------------------------------------------ maps
     def greedy(self, X: Any) -> Greedy:
@@ -651,6 +675,7 @@ class Controller:
             "version": SNAPSHOT_VERSION,
             "config": self._config.to_dict(),
             "rng": _jsonable(self._rng.bit_generator.state),
+            "carry_z": self._carry_z,
             "pending": None if p is None else {"kind": p.kind, "module": p.module, "action_deg": p.action_deg,
                                                "l": p.l, "mu": p.mu, "sigma": p.sigma},
         }
@@ -722,6 +747,7 @@ class Controller:
         ctl._path_z = [float(v) for v in arrays["path_z"]]
         if not (len(ctl._path_module) == len(ctl._path_action) == len(ctl._path_z)):
             raise DatasetError(f"learner snapshot {path}: path arrays differ in length")
+        ctl._carry_z = float(meta.get("carry_z", 0.0))
         pend = meta.get("pending")
         if pend is not None:
             ctl._pending = _Pending(str(pend["kind"]), int(pend["module"]), float(pend["action_deg"]),

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from teseo_bullet.learner.controller import Controller, wrap_deg
-from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, reinforcement
+from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, reinforcement
 from teseo_bullet.task.situation import SituationConfig, situation
 
 N_DIRECTIONS = 16
@@ -144,7 +144,7 @@ class SyntheticTask:
         sonar = np.minimum(r, self.world.sonar_max_m)
         dist, _ = self.goal_vector()
         x = situation(ir, sonar, dist, self.scfg)
-        return x, {"goal_distance": dist, "min_range": float(r.min()),
+        return x, {"goal_distance": dist, "min_range": float(r.min()), "ranges": r,
                    "b_estimate": b_estimate(dist, float(x[16]), self.rcfg)}
 
     # ------------------------------------------------------------------ episode
@@ -168,7 +168,8 @@ class SyntheticTask:
         if not collided:
             self.state = SyntheticState(self.state.position + self.world.step_m * u[0], heading)
         x, info = self.sense()
-        z = reinforcement(action_deg, info["min_range"], collided, False, self.rcfg)
+        facing = facing_min_range(info["ranges"], info["ranges"], action_deg, self.rcfg)
+        z = reinforcement(action_deg, facing, collided, False, self.rcfg)
         info["collision"] = float(collided)
         return x, z, self.reached(), info
 

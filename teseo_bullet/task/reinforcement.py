@@ -5,7 +5,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from teseo_bullet.errors import ConfigError
+
+N_RING = 16  # sensors per ring (paper)
+RING_STEP_DEG = 360.0 / N_RING
 
 WORST_REINFORCEMENT = -3.0  # paper: z ∈ [−3, 0]; −3 on collision or a too-near obstacle
 
@@ -17,22 +22,30 @@ class ReinforcementConfig:
     Attributes:
         safety_distance_m: a range reading closer than this (m, from the robot's surface)
             after the move gives the worst z (ours: 0.15 m, the emergency routine's distance).
-        clearance_m: proximity starts growing from 0 when the smallest range falls below this
-            (ours: 0.5 m); it reaches 1 at the safety distance.
+        clearance_m: proximity starts growing from 0 when the smallest facing range falls below
+            this (ours: 0.3 m); it reaches 1 at the safety distance.
         step_cost: b̂ charges this much per remaining step to the goal (ours: 0.15).
         step_m: the length of one decision step (paper: 0.25 m), to count the remaining steps.
+        facing_cone_deg: z looks at the range sensors whose direction lies within this angle
+            of the direction of travel (ours: 45°, the sensors the emergency routine watches):
+            a reading under the safety distance among them gives −3, and the smallest of them
+            sets the proximity term. 180 looks at all 32 sensors. Walls beside the path (a
+            door's jambs, a corridor) then cost nothing, as the paper's final totals imply.
     """
 
     safety_distance_m: float = 0.15
-    clearance_m: float = 0.5
+    clearance_m: float = 0.3
     step_cost: float = 0.15
     step_m: float = 0.25
+    facing_cone_deg: float = 45.0
 
     def __post_init__(self) -> None:
-        for name in ("safety_distance_m", "clearance_m", "step_cost", "step_m"):
+        for name in ("safety_distance_m", "clearance_m", "step_cost", "step_m", "facing_cone_deg"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"ReinforcementConfig.{name} must be a finite number >= 0, got {value!r}")
+        if self.facing_cone_deg > 180.0:
+            raise ConfigError(f"ReinforcementConfig.facing_cone_deg must be in [0, 180], got {self.facing_cone_deg!r}")
         if self.step_m <= 0:
             raise ConfigError(f"ReinforcementConfig.step_m must be > 0, got {self.step_m!r}")
         if not self.clearance_m > self.safety_distance_m:
@@ -47,6 +60,20 @@ def proximity(min_range_m: float, cfg: ReinforcementConfig = ReinforcementConfig
     return min(1.0, max(0.0, p))
 
 
+def facing_min_range(ir_m: np.ndarray, sonar_m: np.ndarray, action_deg: float,
+                     cfg: ReinforcementConfig = ReinforcementConfig()) -> float:
+    """The smallest range (m) among the sensors within ``facing_cone_deg`` of the move (what z looks at).
+
+    ``ir_m`` and ``sonar_m`` are the two rings in goal-relative order (index k points k·22.5°
+    counter-clockwise from the goal); ``action_deg`` is α, the travel direction relative to
+    the goal. The sensor nearest to α always counts, so the cone is never empty.
+    """
+    k = np.arange(N_RING)
+    off = np.abs((k * RING_STEP_DEG - float(action_deg) + 180.0) % 360.0 - 180.0)
+    facing = off <= max(float(cfg.facing_cone_deg), float(off.min()))
+    return float(min(np.min(np.asarray(ir_m)[facing]), np.min(np.asarray(sonar_m)[facing])))
+
+
 def reinforcement(
     action_deg: float,
     min_range_m: float,
@@ -57,7 +84,8 @@ def reinforcement(
     """z for one decision step (SPEC §5), in [−3, 0].
 
     ``action_deg`` is α, the direction of travel relative to the goal; ``min_range_m`` the
-    smallest range reading (IR or sonar, m from the surface) sensed after the move.
+    smallest range reading (IR or sonar, m from the surface) after the move among the sensors
+    facing it (:func:`facing_min_range`), which decides both the safety rule and proximity.
     """
     a = float(action_deg)
     r = float(min_range_m)

@@ -18,7 +18,7 @@ from teseo_bullet.task.reinforcement import b_estimate
 
 INFO_KEYS = {
     "x", "y", "heading", "odo_x", "odo_y", "odo_heading", "goal_x", "goal_y", "goal_distance", "t",
-    "collision", "emergency", "bumpers", "min_range", "reflex_action", "reflex_action_deg", "reflex",
+    "collision", "emergency", "bumpers", "min_range", "facing_range", "reflex_action", "reflex_action_deg", "reflex",
     "b_estimate", "reached",
 }
 
@@ -130,10 +130,17 @@ def test_action_is_relative_to_the_goal_direction_and_the_turret_faces_the_goal(
         assert info["odo_y"] == pytest.approx(info["y"], abs=2e-3)
         bearing = math.atan2(gy - info["y"], gx - info["x"])
         assert math.remainder(e._sim.turret_angle() - bearing, 2 * math.pi) == pytest.approx(0.0, abs=1e-3)
-        # The corridor's north wall face is at y = 5.40: 5.40 - 4.75 - 0.23 = 0.42 m of clearance,
-        # so z = -|α|/180° - (0.5 - 0.42) / (0.5 - 0.15).
-        assert info["min_range"] == pytest.approx(0.42, abs=3e-3)
-        assert z == pytest.approx(-0.5 - (0.5 - info["min_range"]) / 0.35, abs=1e-12)
+        # The corridor's north wall face is at y = 5.40: 5.40 - 4.75 - 0.23 = 0.42 m ahead of the
+        # move, beyond the 0.3 m clearance, so z = -|α|/180° = -0.5 exactly.
+        assert info["facing_range"] == pytest.approx(0.42, abs=3e-3)
+        assert z == -0.5
+        # Again α = +90° (the goal now lies 4.8° south of east, so the move heads 85° north):
+        # y = 5.0, the surface 0.17 m from the wall, read ≈ 0.175 m along the nearest facing
+        # beam (80.5°); under the clearance, so proximity (0.3 - r) / (0.3 - 0.15) joins the turn cost.
+        obs, z, term, trunc, info = e.step([0.5])
+        assert info["y"] == pytest.approx(gy + 0.499, abs=3e-3) and not info["emergency"]
+        assert info["facing_range"] == pytest.approx(0.175, abs=0.01)
+        assert z == pytest.approx(-0.5 - (0.3 - info["facing_range"]) / 0.15, abs=1e-12)
     finally:
         e.close()
 

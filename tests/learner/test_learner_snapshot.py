@@ -64,15 +64,30 @@ def test_same_seed_gives_identical_runs():
     assert not records_equal(logs[0][0], other)   # the seed matters (exploration)
 
 
-@pytest.mark.parametrize("split, at_goal", [(54, True), (131, False)])
-def test_save_load_continue_equals_never_saving(tmp_path, split, at_goal):
-    # Split 54 ends trial 1 at the goal before end_trial (the replay path is in the snapshot);
-    # 131 is mid-trial. A decision pending its learning step is covered below.
-    ref = Controller(LearnerConfig(), np.random.default_rng(9))
+def first_goal_step(config: LearnerConfig, seed: int) -> int:
+    """How many decision steps trial 1 of the synthetic task takes for this learner."""
+    ctl, task, state = Controller(config, np.random.default_rng(seed)), SyntheticTask(), None
+    for n in range(1, 301):
+        state = drive(ctl, task, 1, [], state=state)
+        if state[2]:
+            return n
+    raise AssertionError("trial 1 did not reach the goal")
+
+
+@pytest.mark.parametrize("td_mode", ["step", "module"])
+@pytest.mark.parametrize("where", ["at_goal", "mid_trial"])
+def test_save_load_continue_equals_never_saving(tmp_path, where, td_mode):
+    # At the goal: trial 1 has just ended before end_trial (the replay path is in the snapshot);
+    # mid-trial: 20 steps into trial 2 (with td_mode 'module', z may be carried as well).
+    # A decision pending its learning step is covered below.
+    config = LearnerConfig(td_mode=td_mode)
+    goal = first_goal_step(config, 9)
+    split, at_goal = (goal, True) if where == "at_goal" else (goal + 20, False)
+    ref = Controller(config, np.random.default_rng(9))
     ref_log: list = []
     drive(ref, SyntheticTask(), 400, ref_log)
 
-    ctl = Controller(LearnerConfig(), np.random.default_rng(9))
+    ctl = Controller(config, np.random.default_rng(9))
     log: list = []
     task = SyntheticTask()
     state = drive(ctl, task, split, log)

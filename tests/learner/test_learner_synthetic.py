@@ -44,17 +44,17 @@ def test_a_step_moves_a_quarter_metre_and_a_blocked_step_stays_with_worst_reinfo
     _, z, reached, info = task.step(0.0)                   # to (1.25, 3): 0.55 m from the surface
     np.testing.assert_allclose(task.state.position, [1.25, 3.0])
     assert not reached and info["collision"] == 0.0 and z == 0.0
-    _, z, _, info = task.step(0.0)                         # to (1.5, 3): 0.3 m, proximity (0.5 − 0.3)/0.35
-    assert info["min_range"] == pytest.approx(0.3) and z == pytest.approx(-0.2 / 0.35)
+    _, z, _, info = task.step(0.0)                         # to (1.5, 3): 0.3 m, the clearance: no proximity yet
+    assert info["min_range"] == pytest.approx(0.3) and z == 0.0
     _, z, _, info = task.step(0.0)                         # to (1.75, 3): 0.05 m < safety 0.15 m
     np.testing.assert_allclose(task.state.position, [1.75, 3.0])
     assert info["collision"] == 0.0 and z == -3.0
     _, z, _, info = task.step(0.0)                         # 0.05 m of free travel < 0.25 m: stopped
     np.testing.assert_allclose(task.state.position, [1.75, 3.0])
     assert info["collision"] == 1.0 and z == -3.0
-    _, z, _, info = task.step(180.0)                       # backing off is free; |α| = 180° costs 1
+    _, z, _, info = task.step(180.0)                       # backing off is free; |α| = 180° costs 1,
     np.testing.assert_allclose(task.state.position, [1.5, 3.0])
-    assert z == pytest.approx(-1.0 - 0.2 / 0.35)
+    assert z == -1.0                                       # and the wall behind the move costs nothing
 
 
 def test_reflexes_alone_reach_the_goal_from_everywhere():

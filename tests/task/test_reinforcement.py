@@ -1,11 +1,12 @@
 """z (SPEC §5) and b̂ (SPEC §7) on hand-computed numbers."""
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from teseo_bullet.errors import ConfigError
-from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, proximity, reinforcement
+from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, proximity, reinforcement
 
 
 def test_straight_to_goal_with_nothing_near_costs_nothing():
@@ -18,12 +19,35 @@ def test_turn_cost_is_abs_alpha_over_180():
 
 
 def test_proximity_is_linear_between_clearance_and_safety():
-    # 0.325 m is half-way between 0.5 m and 0.15 m.
-    assert proximity(0.325) == pytest.approx(0.5)
+    # 0.225 m is half-way between 0.3 m and 0.15 m.
+    assert proximity(0.225) == pytest.approx(0.5)
     assert proximity(0.15) == pytest.approx(1.0)
+    assert proximity(0.3) == 0.0
     assert proximity(0.6) == 0.0
-    assert reinforcement(45.0, 0.325, False, False) == pytest.approx(-0.75)
+    assert reinforcement(45.0, 0.225, False, False) == pytest.approx(-0.75)
     assert reinforcement(-180.0, 0.15, False, False) == pytest.approx(-2.0)
+    # the old threshold as a parameter: 0.325 m is half-way between 0.5 m and 0.15 m
+    assert proximity(0.325, ReinforcementConfig(clearance_m=0.5)) == pytest.approx(0.5)
+
+
+def test_facing_min_range_looks_only_at_the_sensors_facing_the_move():
+    ir = np.full(16, 0.6)
+    sonar = np.full(16, 6.5)
+    ir[4] = 0.05     # sensor 4 points 90° left of the goal
+    sonar[12] = 0.2  # sensor 12 points 90° right of it
+    # Moving towards the goal (α = 0): sensors 14, 15, 0, 1, 2 face the move (±45°).
+    assert facing_min_range(ir, sonar, 0.0) == pytest.approx(0.6)
+    # α = 90°: sensors 2..6; the IR at 4 reads 0.05 m, under the safety distance: −3.
+    assert facing_min_range(ir, sonar, 90.0) == pytest.approx(0.05)
+    assert reinforcement(90.0, facing_min_range(ir, sonar, 90.0), False, False) == -3.0
+    # α = −67.5°: sensors 11..15 (−112.5°..−22.5° is 15, 14, 13, 12, 11); the sonar at 12 counts.
+    assert facing_min_range(ir, sonar, -67.5) == pytest.approx(0.2)
+    # a narrower cone: only the sensor nearest the move
+    narrow = ReinforcementConfig(facing_cone_deg=0.0)
+    assert facing_min_range(ir, sonar, 80.0, narrow) == pytest.approx(0.05)   # sensor 4 at 90° is nearest
+    assert facing_min_range(ir, sonar, 60.0, narrow) == pytest.approx(0.6)    # sensor 3 at 67.5°
+    # all 32 sensors
+    assert facing_min_range(ir, sonar, 0.0, ReinforcementConfig(facing_cone_deg=180.0)) == pytest.approx(0.05)
 
 
 def test_worst_reinforcement():
@@ -42,6 +66,8 @@ def test_b_estimate():
 def test_config_validation():
     with pytest.raises(ConfigError, match="clearance_m"):
         ReinforcementConfig(clearance_m=0.1)
+    with pytest.raises(ConfigError, match="facing_cone_deg"):
+        ReinforcementConfig(facing_cone_deg=200.0)
     with pytest.raises(ConfigError, match="step_m"):
         ReinforcementConfig(step_m=0.0)
     with pytest.raises(ValueError):
