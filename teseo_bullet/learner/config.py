@@ -61,8 +61,11 @@ class LearnerConfig:
     exemplar sphere of the module); 'centre' — ‖x − v‖ < d_j (x lies inside an exemplar's field)."""
     unassigned_radius: float | None = None
     """Receptive-field width of an exemplar that belongs to no module (§6.3) (ours; None = k_d)."""
-    d_max: float = math.inf
-    """Upper bound on d_j when it grows on reward (ours; the paper sets none, so default ∞)."""
+    d_max: float | None = None
+    """Upper bound on d_j when it grows on reward (ours; None = 1.5 k_d, 0.6 with the paper's k_d).
+    The paper sets none, and math.inf reads it so. Unbounded, a module rewarded at every corridor
+    step (z = 0) widens without end, until its 'move to goal' captures open situations inside the
+    office and drives the robot back into the dead end; measured in docs/learner.md, "d_max"."""
     k_exp_at_zero: bool = False
     """Whether c_j = 0 counts as 'divisible by k_exp' (ours: False). Read literally, 0 is divisible,
     so a module that has just been rewarded would borrow another module's prototype; we read the
@@ -132,13 +135,18 @@ class LearnerConfig:
             raise ConfigError(f"learner config: td_mode must be one of {TD_MODES}, got {self.td_mode!r}")
         if self.unassigned_radius is not None:
             positive("unassigned_radius")
-        if not (isinstance(self.d_max, (int, float)) and self.d_max >= self.k_d):
+        if self.d_max is not None and not (isinstance(self.d_max, (int, float)) and self.d_max >= self.k_d):
             raise ConfigError(f"learner config: d_max must be ≥ k_d = {self.k_d}, got {self.d_max!r}")
 
     @property
     def d_floor(self) -> float:
         """The width below which d_j is never decreased (paper: k_d / 2)."""
         return self.d_floor_fraction * self.k_d
+
+    @property
+    def d_cap(self) -> float:
+        """The width d_j never grows beyond (``d_max``, or 1.5 k_d when it is None)."""
+        return 1.5 * self.k_d if self.d_max is None else float(self.d_max)
 
     @property
     def u_radius(self) -> float:

@@ -485,7 +485,7 @@ class Controller:
             # σ = 0: l = μ, so eq. 6.8's numerator is 0; we take ε = 0 (its limit in mean).
             self._b[j] += beta * delta                                                  # eq. 6.5
             if delta > 0.0 or (delta == 0.0 and cfg.zero_is_reward):   # reward
-                self._set_d(j, min(float(self._d[j]) + cfg.d_step, cfg.d_max))
+                self._set_d(j, min(float(self._d[j]) + cfg.d_step, cfg.d_cap))
                 self._c[j] = 0
                 self._pa[j] = self._closer_prototype(p.action_deg, int(self._pa[j]))
             else:             # penalty

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
-from teseo_bullet.learner import Controller
+from teseo_bullet.learner import Controller, LearnerConfig
 from tests.learner.helpers import FAR, build, config
 
 
@@ -107,6 +109,18 @@ def test_reward_width_is_capped_by_d_max():
     ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.45], c=[0], pa_deg=[0.0], d_max=0.5)
     network_step(ctl, [0.0, 0.0], 0.0, 0.0)
     assert ctl.d[0] == 0.5
+
+
+def test_default_width_cap_is_one_and_a_half_k_d_and_inf_lifts_it():
+    widths = {}
+    for d_max in (None, math.inf):
+        ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0], d_max=d_max)
+        for _ in range(4):                                     # four rewards (δ = 0), +0.1 each
+            network_step(ctl, [0.0, 0.0], 0.0, 0.0)
+        widths[d_max] = float(ctl.d[0])
+    assert widths[None] == pytest.approx(0.6)                  # 1.5 · k_d, k_d = 0.4
+    assert widths[math.inf] == pytest.approx(0.8)
+    assert LearnerConfig(k_d=0.8).d_cap == pytest.approx(1.2)
 
 
 def test_penalty_counts_and_narrows_down_to_half_k_d():
