@@ -44,7 +44,8 @@ class Learning:
     td_error: float
     """δ = z(t+1) + b_i(t) − b_j(t) (eq. 6.5's bracket)."""
     opportunity: str
-    """'unexperienced' (§6.1), 'within' (§6.2) or 'badly' (§6.3)."""
+    """'unexperienced' (§6.1), 'within' (§6.2), 'badly' (§6.3), 'stuck' (the ``stuck_c`` option)
+    or 'continued' (``td_mode='module'``: the same module continues, nothing was judged)."""
     b_value: float
     """b_j after this step's update."""
     module: int = -1
