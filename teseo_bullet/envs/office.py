@@ -268,7 +268,7 @@ class OfficeEnv(gym.Env):
             "collision": collision, "emergency": emergency, "bumpers": bumpers, "min_range": min_range, "facing_range": facing,
             "reflex_action": proposal.action_deg / 180.0, "reflex_action_deg": proposal.action_deg,
             "reflex": proposal.behaviour,
-            "b_estimate": b_estimate(d, float(x[SONAR_SLICE][0]), self.config.reinforcement),
+            "b_estimate": b_estimate(d, float(x[SONAR_SLICE][0]), rc, front_range_m=float(readings.sonar[0])),
             "reached": reached,
         }
         return x, z, info

@@ -91,6 +91,21 @@ class LearnerConfig:
     with δ = Σz + b_i − b_j, when another module (or the reflexes) takes over or when a step
     alone costs less than k_z (a collision or an emergency stop ends it at once); the goal replay
     groups the path the same way. See docs/learner.md, "TD transitions"."""
+    replay_beta: float | None = None
+    """Critic rate of the goal replay (§6.4) (ours; None = eq. 6.5's asymmetric β, the chapter
+    read literally). With β = 0.75 up and 0.075 down, a replay barely lowers an optimistic b:
+    every b along a known path stays near the no-module estimate whatever the path cost, and
+    'the activated module with the best b' (k_exp) is then chosen by noise. A number uses that
+    rate for both signs in the replay, so b follows the return the successful trial actually got."""
+    defer_new_exemplars: bool = False
+    """Whether an exemplar that growth put into a module during the current trial waits for the
+    trial's end before it can win (ours; False = the chapter read literally). The 40-vector
+    does not depend on the robot's heading (the turret faces the goal), so where a reflex
+    path passes a place twice in different directions (into the office's dead end and back
+    out past the start), a memoryless copy of the first decision sends the robot round the
+    same loop again; deferred, the first trial is the reflexes' own, as in the paper, and a
+    trial's fresh copies are judged by the goal replay before they act. Exemplars of no
+    module (§6.3) act at once, as they hand control to the reflexes."""
     angle_unit_deg: float = 22.5
     """Unit (degrees) in which eqs. 6.7–6.8 measure l, μ and σ (ours). The chapter gives no unit;
     in degrees the actor would move μ by ~0.03° per reward, so we use one prototype spacing."""
@@ -123,7 +138,7 @@ class LearnerConfig:
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
         if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
             raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
-        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly"):
+        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
         if self.activation not in ACTIVATIONS:
@@ -131,6 +146,8 @@ class LearnerConfig:
         if self.growth_overlap not in OVERLAP_TESTS:
             raise ConfigError(
                 f"learner config: growth_overlap must be one of {OVERLAP_TESTS}, got {self.growth_overlap!r}")
+        if self.replay_beta is not None:
+            rate("replay_beta")
         if self.td_mode not in TD_MODES:
             raise ConfigError(f"learner config: td_mode must be one of {TD_MODES}, got {self.td_mode!r}")
         if self.unassigned_radius is not None:

@@ -88,6 +88,7 @@ class Controller:
         self._path_z: list[float] = []
         self._pending: _Pending | None = None
         self._carry_z = 0.0  # td_mode 'module': z accumulated while the same module continues
+        self._trial_first_e = 0  # exemplars from this index on were made in the current trial
         self._x_shape = (n_in,)
 
     # ------------------------------------------------------------------ read-only state
@@ -313,6 +314,9 @@ class Controller:
         """Activations of exemplars near x and the most active one (−1 if none is active)."""
         cand, dist = self._near(x, extra)
         act = self._activation(dist, self._radius[cand])
+        if self._config.defer_new_exemplars and self._trial_first_e < self._n_e:
+            # This trial's growth waits for the trial's end (unassigned exemplars act at once).
+            act[(cand >= self._trial_first_e) & (self._ex_module[cand] >= 0)] = 0.0
         pos = (act > 0.0).nonzero()[0]
         if pos.size == 0:
             return cand, dist, act, pos, -1
@@ -520,6 +524,7 @@ class Controller:
         self._path_z.clear()
         self._pending = None
         self._carry_z = 0.0
+        self._trial_first_e = self._n_e
 
     def _replay(self) -> None:
         """§6.4, from the last step back to the first, pa_j before b_j at every step.
@@ -543,7 +548,11 @@ class Controller:
             delta = z + v_next - float(self._b[j])
             if delta >= cfg.k_z:
                 self._pa[j] = self._closer_prototype(self._path_action[t], int(self._pa[j]))
-            self._b[j] += (cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty) * delta
+            if cfg.replay_beta is not None:
+                beta = cfg.replay_beta
+            else:
+                beta = cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty
+            self._b[j] += beta * delta
             v_next = float(self._b[j])
             t -= 1
 
@@ -660,6 +669,7 @@ class Controller:
         self._radius = np.zeros(cap_e)
         self._radius[:n] = np.where(em >= 0, dd[np.maximum(em, 0)] if n_m else 0.0, cfg.u_radius)
         self._n_e, self._n_m = n, n_m
+        self._trial_first_e = n  # given exemplars count as learned before this trial
 
     # ------------------------------------------------------------------ snapshots
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -676,6 +686,7 @@ class Controller:
             "config": self._config.to_dict(),
             "rng": _jsonable(self._rng.bit_generator.state),
             "carry_z": self._carry_z,
+            "trial_first_exemplar": self._trial_first_e,
             "pending": None if p is None else {"kind": p.kind, "module": p.module, "action_deg": p.action_deg,
                                                "l": p.l, "mu": p.mu, "sigma": p.sigma},
         }
@@ -748,6 +759,7 @@ class Controller:
         if not (len(ctl._path_module) == len(ctl._path_action) == len(ctl._path_z)):
             raise DatasetError(f"learner snapshot {path}: path arrays differ in length")
         ctl._carry_z = float(meta.get("carry_z", 0.0))
+        ctl._trial_first_e = int(meta.get("trial_first_exemplar", 0))
         pend = meta.get("pending")
         if pend is not None:
             ctl._pending = _Pending(str(pend["kind"]), int(pend["module"]), float(pend["action_deg"]),

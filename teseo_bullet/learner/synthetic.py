@@ -145,7 +145,7 @@ class SyntheticTask:
         dist, _ = self.goal_vector()
         x = situation(ir, sonar, dist, self.scfg)
         return x, {"goal_distance": dist, "min_range": float(r.min()), "ranges": r,
-                   "b_estimate": b_estimate(dist, float(x[16]), self.rcfg)}
+                   "b_estimate": b_estimate(dist, float(x[16]), self.rcfg, front_range_m=float(sonar[0]))}
 
     # ------------------------------------------------------------------ episode
     def reset(self) -> tuple[np.ndarray, dict[str, float]]:

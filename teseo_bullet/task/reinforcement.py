@@ -31,6 +31,9 @@ class ReinforcementConfig:
             a reading under the safety distance among them gives −3, and the smallest of them
             sets the proximity term. 180 looks at all 32 sensors. Walls beside the path (a
             door's jambs, a corridor) then cost nothing, as the paper's final totals imply.
+        clear_run_is_free: b̂ = 0 where the front sonar sees nothing nearer than the goal
+            (ours: True): the straight run to the goal costs z = 0 at every step, and the
+            per-step charge would make b̂ far more pessimistic there than any learned b.
     """
 
     safety_distance_m: float = 0.15
@@ -38,12 +41,15 @@ class ReinforcementConfig:
     step_cost: float = 0.15
     step_m: float = 0.25
     facing_cone_deg: float = 45.0
+    clear_run_is_free: bool = True
 
     def __post_init__(self) -> None:
         for name in ("safety_distance_m", "clearance_m", "step_cost", "step_m", "facing_cone_deg"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"ReinforcementConfig.{name} must be a finite number >= 0, got {value!r}")
+        if not isinstance(self.clear_run_is_free, bool):
+            raise ConfigError(f"ReinforcementConfig.clear_run_is_free must be true or false, got {self.clear_run_is_free!r}")
         if self.facing_cone_deg > 180.0:
             raise ConfigError(f"ReinforcementConfig.facing_cone_deg must be in [0, 180], got {self.facing_cone_deg!r}")
         if self.step_m <= 0:
@@ -101,15 +107,21 @@ def b_estimate(
     goal_distance_m: float,
     front_sonar_reading: float,
     cfg: ReinforcementConfig = ReinforcementConfig(),
+    front_range_m: float | None = None,
 ) -> float:
-    """b̂ = −step_cost · d_goal / step_m − (1 − r_front) (SPEC §7).
+    """b̂ = −step_cost · d_goal / step_m − (1 − r_front) (SPEC §7), or 0 for a clear run.
 
     The expected total future reinforcement when no module wins: a cost per remaining step
     plus a penalty for an obstacle seen between the robot and the goal; ``front_sonar_reading``
-    is the front sonar's component of the 40-vector, in [0, 1].
+    is the front sonar's component of the 40-vector, in [0, 1]. When ``front_range_m`` (the
+    front sonar's range, m) is given and the front sonar sees nothing nearer than the goal,
+    and ``cfg.clear_run_is_free`` holds, the way straight to the goal is open: every step of it
+    has z = 0, so b̂ = 0 (ours).
     """
     d = float(goal_distance_m)
     r = float(front_sonar_reading)
     if not (math.isfinite(d) and math.isfinite(r)):
         raise ValueError(f"b_estimate needs finite inputs, got {goal_distance_m!r}, {front_sonar_reading!r}")
+    if cfg.clear_run_is_free and front_range_m is not None and float(front_range_m) >= d:
+        return 0.0
     return -cfg.step_cost * d / cfg.step_m - (1.0 - min(1.0, max(0.0, r)))

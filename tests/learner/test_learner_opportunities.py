@@ -255,3 +255,55 @@ def test_critic_on_badly_steps_is_an_option():
     assert lr.opportunity == "badly"
     assert ctl.b[0] == pytest.approx(-1.0 + 0.075 * -2.0)
     assert ctl.n_exemplars == 2 and ctl.exemplar_module[1] == -1
+
+
+def test_replay_beta_sets_one_rate_for_both_signs():
+    ctl = build([[0.0, 0.0], [1.0, 0.0]], [0, 1], [20.0, 0.0], b=[-1.0, -0.9], d=[0.4, 0.4], c=[0, 0],
+                pa_deg=[0.0, 0.0], replay_beta=0.5)
+    ctl.decide([0.0, 0.0], 0.0, None, -9.0)
+    ctl.learn(-0.2, [1.0, 0.0], -9.0)                # online, as in two_module_path: b0 = −1.0075
+    ctl.decide([1.0, 0.0], 0.0, None, -9.0)
+    ctl.learn(-0.1, FAR, -0.2)                       # b1 = −0.45
+    b0, b1 = -1.0 + 0.075 * -0.1, -0.9 + 0.75 * 0.6
+    ctl.end_trial(True)
+    b1_new = b1 + 0.5 * (-0.1 + 0.0 - b1)            # δ = 0.35 > 0: 0.5, not 0.75
+    b0_new = b0 + 0.5 * (-0.2 + b1_new - b0)
+    assert ctl.b[1] == pytest.approx(b1_new, abs=1e-12)
+    assert ctl.b[0] == pytest.approx(b0_new, abs=1e-12)
+    # a negative replay δ uses 0.5 too (eq. 6.5 would use 0.075)
+    ctl2 = build([[0.0, 0.0]], [0], [0.0], b=[0.3], d=[0.4], c=[0], pa_deg=[0.0], replay_beta=0.5)
+    ctl2.decide([0.0, 0.0], 0.0, None, -9.0)
+    ctl2.learn(-0.22, FAR, 0.3)                      # online δ = −0.22: b = 0.2835
+    b = 0.3 + 0.075 * -0.22
+    ctl2.end_trial(True)
+    assert ctl2.b[0] == pytest.approx(b + 0.5 * (-0.22 - b), abs=1e-12)
+
+
+def test_deferred_exemplars_wait_for_the_end_of_the_trial():
+    ctl = Controller(config(defer_new_exemplars=True), np.random.default_rng(0))
+    d1 = ctl.decide([0.0, 0.0], 45.0, "move_to_goal", -2.0)      # nothing known: the reflex, growth
+    assert d1.source == "reflex" and ctl.n_exemplars == 1 and ctl.exemplar_module[0] == 0
+    ctl.learn(-0.25, [0.0, 0.0], -2.0)
+    # The same situation again in the same trial: the new exemplar waits, the reflex acts again
+    # (and growth joins the new situation to module 0: it overlaps and 45° = pa_0).
+    d2 = ctl.decide([0.0, 0.0], 45.0, "move_to_goal", -2.0)
+    assert d2.source == "reflex" and ctl.n_exemplars == 2 and ctl.n_modules == 1
+    ctl.learn(-0.25, FAR, -2.0)
+    ctl.end_trial(False)
+    # Next trial: module 0 wins.
+    d3 = ctl.decide([0.0, 0.0], 90.0, "track_boundary", -2.0)
+    assert d3.source == "network" and d3.module == 0 and d3.prototype_deg == 45.0
+    ctl.learn(-0.25, FAR, -2.0)
+    ctl.end_trial(False)
+    # Without deferring, the second visit of trial 1 is the network's.
+    lit = Controller(config(), np.random.default_rng(0))
+    lit.decide([0.0, 0.0], 45.0, "move_to_goal", -2.0)
+    lit.learn(-0.25, [0.0, 0.0], -2.0)
+    assert lit.decide([0.0, 0.0], 45.0, "move_to_goal", -2.0).source == "network"
+
+
+def test_deferring_leaves_unassigned_exemplars_active_at_once():
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0], defer_new_exemplars=True)
+    ctl.decide([0.1, 0.0], 0.0, None, -9.0)
+    assert ctl.learn(-3.0, FAR, -1.0).opportunity == "badly"           # e_u at (0.1, 0)
+    assert ctl.decide([0.1, 0.0], 90.0, "avoid_collision", -1.0).source == "reflex"   # e_u acts now

@@ -63,6 +63,17 @@ def test_b_estimate():
     assert b_estimate(0.0, 0.0) == pytest.approx(-1.0)
 
 
+def test_b_estimate_of_a_clear_run_is_zero():
+    # The front sonar sees 6.0 m ahead, the goal is 5 m away: the straight run costs z = 0.
+    assert b_estimate(5.0, 6.0 / 6.5, front_range_m=6.0) == 0.0
+    # An obstacle at 3 m before a goal 5 m away: the per-step charge and the obstacle term.
+    assert b_estimate(5.0, 3.0 / 6.5, front_range_m=3.0) == pytest.approx(-3.0 - (1 - 3.0 / 6.5))
+    # Switched off, or without the range: SPEC's formula.
+    assert b_estimate(5.0, 6.0 / 6.5, ReinforcementConfig(clear_run_is_free=False), front_range_m=6.0) == \
+        pytest.approx(-3.0 - (1 - 6.0 / 6.5))
+    assert b_estimate(5.0, 6.0 / 6.5) == pytest.approx(-3.0 - (1 - 6.0 / 6.5))
+
+
 def test_config_validation():
     with pytest.raises(ConfigError, match="clearance_m"):
         ReinforcementConfig(clearance_m=0.1)
