@@ -22,8 +22,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="numbers of exemplars to time (default: 100 1000 10000)")
     parser.add_argument("--steps", type=int, default=2000, help="decide+learn pairs timed per size (default 2000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic controller and situations")
-    parser.add_argument("--repeats", type=int, default=3,
-                        help="time each case this many times and report the fastest (default 3): "
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="time each case this many times and report the fastest (default 5): "
                              "other processes only ever add time")
 
 

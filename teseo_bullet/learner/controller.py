@@ -32,6 +32,9 @@ from teseo_bullet.learner.records import Decision, Greedy, Learning
 SNAPSHOT_FORMAT = "teseo_bullet.learner.Controller"
 SNAPSHOT_VERSION = 1
 _SCREEN_SLACK = 1e-9  # absolute slack on squared distances: far above the screening's rounding
+_DIRECT_MAX = 256  # up to this many exemplars, _near computes every distance without screening
+_ARANGE = np.arange(_DIRECT_MAX, dtype=np.int64)
+_ARANGE.setflags(write=False)
 _GREEDY_CHUNK = 1 << 21  # situations × exemplars per block in greedy()
 
 
@@ -89,6 +92,11 @@ class Controller:
         self._pending: _Pending | None = None
         self._carry_z = 0.0  # td_mode 'module': z accumulated while the same module continues
         self._trial_first_e = 0  # exemplars from this index on were made in the current trial
+        # learn() classifies x_next; decide() is then called with the same situation. With few
+        # exemplars (the direct path of _near) the distances are kept and only the rows that
+        # learn() changed (tuned or new exemplars) are recomputed: the same arithmetic per row.
+        self._dist_key: bytes | None = None
+        self._dist_cache = np.empty(0)
         self._x_shape = (n_in,)
 
     # ------------------------------------------------------------------ read-only state
@@ -282,6 +290,13 @@ class Controller:
         n = self._n_e
         if n == 0:
             return np.empty(0, dtype=np.int64), np.empty(0)
+        if n <= _DIRECT_MAX:
+            # Few exemplars: exact distances to all of them cost less than screening. Those
+            # beyond radius + extra are harmless: their activation is 0 and growth's overlap
+            # test rejects them by the same bound.
+            diff = self._centres[:n] - x
+            diff *= diff
+            return _ARANGE[:n], np.sqrt(np.add.reduce(diff, axis=1))
         approx = self._centres[:n] @ x
         approx *= -2.0
         approx += self._sqnorm[:n]
@@ -310,10 +325,38 @@ class Controller:
         """
         return act.shape[0] - 1 - int(act[::-1].argmax())
 
-    def _classify(self, x: np.ndarray, extra: float = 0.0):
+    def _cached_near(self, x: np.ndarray, extra: float) -> tuple[np.ndarray, np.ndarray]:
+        """_near, reusing the distances learn() kept for this very situation when it can."""
+        n = self._n_e
+        key, self._dist_key = self._dist_key, None
+        if key is None or n > _DIRECT_MAX or x.tobytes() != key:
+            return self._near(x, extra)
+        dist = self._dist_cache
+        m = dist.shape[0]
+        if m < n:  # exemplars added since (by learn: an e_u): their distances, row by row alike
+            diff = self._centres[m:n] - x
+            diff *= diff
+            dist = np.concatenate([dist, np.sqrt(np.add.reduce(diff, axis=1))])
+        return _ARANGE[:n], dist
+
+    def _keep_distances(self, x: np.ndarray, dist: np.ndarray) -> None:
+        if self._n_e <= _DIRECT_MAX:
+            self._dist_key, self._dist_cache = x.tobytes(), dist
+
+    def _refresh_distances(self, x: np.ndarray, rows: np.ndarray) -> None:
+        """Recompute the kept distances of ``rows`` (exemplars whose centres just moved)."""
+        if self._dist_key is not None and rows.size:
+            diff = self._centres[rows] - x
+            diff *= diff
+            self._dist_cache[rows] = np.sqrt(np.add.reduce(diff, axis=1))
+
+    def _classify(self, x: np.ndarray, extra: float = 0.0, *, cached: bool = False, keep: bool = False):
         """Activations of exemplars near x and the most active one (−1 if none is active)."""
-        cand, dist = self._near(x, extra)
-        act = self._activation(dist, self._radius[cand])
+        cand, dist = self._cached_near(x, extra) if cached else self._near(x, extra)
+        if keep:
+            self._keep_distances(x, dist)
+        n = self._n_e
+        act = self._activation(dist, self._radius[:n] if n <= _DIRECT_MAX else self._radius[cand])
         if self._config.defer_new_exemplars and self._trial_first_e < self._n_e:
             # This trial's growth waits for the trial's end (unassigned exemplars act at once).
             act[(cand >= self._trial_first_e) & (self._ex_module[cand] >= 0)] = 0.0
@@ -344,7 +387,7 @@ class Controller:
         cfg = self._config
         # Screen wide enough for growth's overlap test too (one pass serves both).
         extra = cfg.k_d if cfg.growth_overlap == "spheres" else 0.0
-        cand, dist, act, pos, winner = self._classify(x, extra)
+        cand, dist, act, pos, winner = self._classify(x, extra, cached=True)
         j = int(self._ex_module[winner]) if winner >= 0 else -1
         if j < 0:
             return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cand, dist, winner)
@@ -429,7 +472,7 @@ class Controller:
     # ------------------------------------------------------------------ learn
     def _winner_value(self, x_next: np.ndarray, b_estimate_next: float) -> tuple[float, int]:
         """(b_i(t), i): b of the module i winning the next situation, else (the caller's estimate, −1)."""
-        *_, winner = self._classify(x_next)
+        *_, winner = self._classify(x_next, keep=True)
         i = int(self._ex_module[winner]) if winner >= 0 else -1
         if not math.isfinite(float(b_estimate_next)):
             raise ValueError(f"b_estimate_next must be finite, got {b_estimate_next!r}")
@@ -480,6 +523,7 @@ class Controller:
             v += cfg.eta * a[:, None] * (p.x - v)                                       # eq. 6.6
             self._centres[members] = v
             self._sqnorm[members] = np.add.reduce(v * v, axis=1)
+            self._refresh_distances(x_next, members)
             if p.sigma > 0.0:
                 # eq. 6.8 in units of angle_unit_deg, converted back to degrees for w.
                 alpha = cfg.alpha_reward if delta > 0.0 else cfg.alpha_penalty

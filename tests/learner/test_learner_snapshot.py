@@ -219,3 +219,21 @@ def test_config_rejects_bad_values_with_one_line_naming_the_field():
     with pytest.raises(ConfigError, match="unknown key 'kd'"):
         LearnerConfig.from_dict({"kd": 0.4})
     assert LearnerConfig.from_dict(LearnerConfig().to_dict()) == LearnerConfig()
+
+
+def test_the_direct_distance_path_and_its_cache_match_the_screened_path(monkeypatch):
+    # Up to _DIRECT_MAX exemplars _near skips the screening and decide() reuses the distances
+    # learn() computed for the same situation; forcing the screened path everywhere must give
+    # the same records and the same state, bit for bit.
+    import teseo_bullet.learner.controller as controller_module
+
+    runs = []
+    for direct_max in (controller_module._DIRECT_MAX, 0):
+        monkeypatch.setattr(controller_module, "_DIRECT_MAX", direct_max)
+        ctl = Controller(LearnerConfig(), np.random.default_rng(5))
+        log: list = []
+        drive(ctl, SyntheticTask(), 300, log)
+        runs.append((log, ctl))
+    assert 0 < runs[0][1].n_exemplars <= 256
+    assert records_equal(runs[0][0], runs[1][0])
+    assert_same(runs[0][1], runs[1][1])
