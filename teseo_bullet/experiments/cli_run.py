@@ -25,6 +25,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="built-in world name or .toml file for the learning phases (default: office)")
     parser.add_argument("--max-steps", type=int, default=None,
                         help="decision steps after which a trial is truncated (default 300)")
+    parser.add_argument("--learner", default="paper",
+                        help="learner settings: paper (default: the chapter's constants) or ours "
+                             "(tuned for this simulation; docs/learner.md)")
     parser.add_argument("--out", type=Path, default=None, help="dataset folder (default: datasets/EXPERIMENT)")
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes (default: min(runs, CPU count)); 1 = in this process; "
@@ -42,6 +45,7 @@ def build(args: argparse.Namespace):
     from teseo_bullet import MAX_EPISODE_STEPS
     from teseo_bullet.experiments.backends import BACKENDS
     from teseo_bullet.experiments.config import DEFAULT_RUNS, TeseoConfig, experiment_config
+    from teseo_bullet.learner import learner_preset
 
     if args.backend not in BACKENDS:
         raise ConfigError(f"--backend must be one of {', '.join(BACKENDS)}, got {args.backend!r}")
@@ -49,6 +53,10 @@ def build(args: argparse.Namespace):
         raise ConfigError(f"--workers must be a positive integer, got {args.workers}")
     if args.ray_address is not None and args.backend != "ray":
         raise ConfigError("--ray-address needs --backend ray")
+    try:
+        learner = learner_preset(args.learner)
+    except ConfigError as exc:
+        raise ConfigError(f"--learner: {exc}") from None
     exp = experiment_config(
         args.experiment,
         runs=DEFAULT_RUNS if args.runs is None else args.runs,
@@ -58,7 +66,7 @@ def build(args: argparse.Namespace):
         max_steps=MAX_EPISODE_STEPS if args.max_steps is None else args.max_steps,
     )
     out = args.out if args.out is not None else DEFAULT_OUT / args.experiment
-    return TeseoConfig(experiment=exp), out
+    return TeseoConfig(experiment=exp, learner=learner), out
 
 
 def main(args: argparse.Namespace) -> int:

@@ -6,8 +6,8 @@ simulator.
 
 from __future__ import annotations
 
-from teseo_bullet.learner.config import LearnerConfig
+from teseo_bullet.learner.config import LEARNER_PRESETS, LearnerConfig, learner_preset
 from teseo_bullet.learner.controller import Controller, wrap_deg
 from teseo_bullet.learner.records import Decision, Greedy, Learning
 
-__all__ = ["Controller", "Decision", "Greedy", "Learning", "LearnerConfig", "wrap_deg"]
+__all__ = ["LEARNER_PRESETS", "Controller", "Decision", "Greedy", "Learning", "LearnerConfig", "learner_preset", "wrap_deg"]

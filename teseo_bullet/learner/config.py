@@ -195,3 +195,26 @@ class LearnerConfig:
             if value == "inf":
                 values[key] = math.inf
         return cls(**values)
+
+
+# Named settings for whole experiments (``teseo-bullet run --learner NAME``).
+LEARNER_PRESETS: dict[str, dict[str, Any]] = {
+    # The chapter's constants and our literal readings of what it leaves open.
+    "paper": {},
+    # Ours: what makes the learner find and keep the short route in the simulated office
+    # (measured in docs/learner.md, "A learner that learns the office"). It departs from the
+    # paper in k_d (0.8 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
+    # (σ = 0: the k_exp switch to the best-valued active module is the only exploration).
+    "ours": {
+        "k_d": 0.8, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
+        "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
+        "defer_new_exemplars": True, "td_mode": "module",
+    },
+}
+
+
+def learner_preset(name: str) -> LearnerConfig:
+    """The LearnerConfig of a named preset; an unknown name raises ConfigError listing the known ones."""
+    if name not in LEARNER_PRESETS:
+        raise ConfigError(f"unknown learner preset {name!r} (known: {', '.join(LEARNER_PRESETS)})")
+    return LearnerConfig(**LEARNER_PRESETS[name])

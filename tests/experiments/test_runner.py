@@ -247,6 +247,7 @@ def _assert_refused(capsys, out: Path, *argv: str, match: str) -> None:
         (["run", "--world", "offfice"], "did you mean"),
         (["run", "--world", "/nonexistent/world.toml"], "no such world file"),
         (["run", "--resume", "--overwrite"], "not allowed with"),
+        (["run", "--learner", "tuned"], "unknown learner preset 'tuned' (known: paper, ours)"),
     ],
 )
 def test_bad_inputs_make_no_files(argv, match, tmp_path, capsys):
@@ -364,3 +365,19 @@ def test_loader_imports_no_pybullet(small_dataset):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_learner_preset_is_written_into_the_dataset_and_guards_resume(tmp_path, capsys):
+    out = tmp_path / "ours"
+    assert run_cli("run", *SMALL_ARGS, "--learner", "ours", "--out", str(out)) == 0
+    manifest = Dataset(out).manifest
+    learner = manifest["config"]["learner"]
+    assert (learner["k_d"], learner["k_exp"], learner["td_mode"], learner["replay_beta"]) == (0.8, 5, "module", 1.0)
+    steps = Dataset(out).steps(columns=["trial", "source", "opportunity"])
+    # defer_new_exemplars: the first trial is the reflexes' own
+    assert (steps.loc[steps["trial"] == 1, "source"] == "reflex").all()
+    assert "continued" in set(steps["opportunity"])  # td_mode 'module'
+    # resuming with other learner settings is refused, naming the difference
+    capsys.readouterr()
+    assert run_cli("run", *SMALL_ARGS, "--out", str(out), "--resume") == 2
+    assert "config.learner" in capsys.readouterr().err

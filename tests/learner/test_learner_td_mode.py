@@ -71,3 +71,14 @@ def test_module_mode_replay_groups_a_module_s_run_of_steps():
 def test_td_mode_is_validated():
     with pytest.raises(ConfigError, match="td_mode"):
         LearnerConfig(td_mode="episode")
+
+
+def test_learner_presets():
+    from teseo_bullet.learner import LEARNER_PRESETS, learner_preset
+
+    assert learner_preset("paper") == LearnerConfig()
+    ours = learner_preset("ours")
+    assert ours == LearnerConfig(**LEARNER_PRESETS["ours"])
+    assert (ours.k_d, ours.k_exp, ours.sigma_per_c_deg, ours.defer_new_exemplars) == (0.8, 5, 0.0, True)
+    with pytest.raises(ConfigError, match="unknown learner preset 'x' .known: paper, ours"):
+        learner_preset("x")
