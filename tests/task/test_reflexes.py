@@ -21,7 +21,7 @@ from teseo_bullet.task.reflexes import (
     free_directions,
     obstacle_points,
 )
-from teseo_bullet.task.situation import SituationConfig, situation
+from teseo_bullet.task.situation import SituationConfig, ranges_m, situation
 
 SIT = SituationConfig()
 
@@ -213,7 +213,9 @@ def test_every_proposal_is_a_sensor_direction_and_free_when_one_is(ir, sonar, d)
         p = r.propose(x, d)
         assert p.action_deg in DIRECTIONS_DEG
         assert -180.0 <= p.action_deg < 180.0
-        ir_m, sonar_m = x[:16] * 0.6, x[16:32] * 6.5
+        # the ranges exactly as the reflexes read them (float64; a float32 product can move a
+        # point across a lane's edge)
+        ir_m, sonar_m = ranges_m(x, SIT)
         free, _ = free_directions(obstacle_points(ir_m, sonar_m, SIT, 0.23), ReflexConfig())
         k = int(np.flatnonzero(DIRECTIONS_DEG == p.action_deg)[0])
         assert free[k] or not free.any()
