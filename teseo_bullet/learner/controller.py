@@ -343,10 +343,10 @@ class Controller:
         if self._n_e <= _DIRECT_MAX:
             self._dist_key, self._dist_cache = x.tobytes(), dist
 
-    def _refresh_distances(self, x: np.ndarray, rows: np.ndarray) -> None:
-        """Recompute the kept distances of ``rows`` (exemplars whose centres just moved)."""
+    def _refresh_distances(self, x: np.ndarray, rows: np.ndarray, centres: np.ndarray) -> None:
+        """Recompute the kept distances of ``rows``, whose centres just moved to ``centres``."""
         if self._dist_key is not None and rows.size:
-            diff = self._centres[rows] - x
+            diff = centres - x
             diff *= diff
             self._dist_cache[rows] = np.sqrt(np.add.reduce(diff, axis=1))
 
@@ -503,11 +503,7 @@ class Controller:
             # A step that alone costs less than k_z (a collision, an emergency stop) always
             # ends the transition, so a module cannot keep driving into an obstacle unjudged.
             self._carry_z += z
-            self._path_module.append(j)
-            self._path_action.append(p.action_deg)
-            self._path_z.append(z)
-            self._pending = None
-            return Learning(td_error=z, opportunity="continued", b_value=float(self._b[j]), module=j)
+            return self._close_step(p, z, z, "continued")
         z_total = z + self._carry_z
         self._carry_z = 0.0
         delta = z_total + b_next - float(self._b[j])   # eq. 6.5's bracket
@@ -523,7 +519,7 @@ class Controller:
             v += cfg.eta * a[:, None] * (p.x - v)                                       # eq. 6.6
             self._centres[members] = v
             self._sqnorm[members] = np.add.reduce(v * v, axis=1)
-            self._refresh_distances(x_next, members)
+            self._refresh_distances(x_next, members, v)
             if p.sigma > 0.0:
                 # eq. 6.8 in units of angle_unit_deg, converted back to degrees for w.
                 alpha = cfg.alpha_reward if delta > 0.0 else cfg.alpha_penalty
@@ -552,6 +548,11 @@ class Controller:
                 self._b[j] += beta * delta                                              # eq. 6.5 (§5.1)
             self._decrease_d(j)
             self._add_exemplar(p.x, -1, cfg.u_radius)
+        return self._close_step(p, z, delta, opportunity)
+
+    def _close_step(self, p: _Pending, z: float, delta: float, opportunity: str) -> Learning:
+        """Record the step on the replay path, clear the pending decision, report it."""
+        j = p.module
         self._path_module.append(j)
         self._path_action.append(p.action_deg)
         self._path_z.append(z)

@@ -11,6 +11,7 @@ from teseo_bullet.errors import ConfigError
 
 N_RING = 16  # sensors per ring (paper)
 RING_STEP_DEG = 360.0 / N_RING
+_RING_DEG = np.arange(N_RING) * RING_STEP_DEG  # direction of sensor k, from the goal, CCW
 
 WORST_REINFORCEMENT = -3.0  # paper: z ∈ [−3, 0]; −3 on collision or a too-near obstacle
 
@@ -74,8 +75,7 @@ def facing_min_range(ir_m: np.ndarray, sonar_m: np.ndarray, action_deg: float,
     counter-clockwise from the goal); ``action_deg`` is α, the travel direction relative to
     the goal. The sensor nearest to α always counts, so the cone is never empty.
     """
-    k = np.arange(N_RING)
-    off = np.abs((k * RING_STEP_DEG - float(action_deg) + 180.0) % 360.0 - 180.0)
+    off = np.abs((_RING_DEG - float(action_deg) + 180.0) % 360.0 - 180.0)
     facing = off <= max(float(cfg.facing_cone_deg), float(off.min()))
     return float(min(np.min(np.asarray(ir_m)[facing]), np.min(np.asarray(sonar_m)[facing])))
 
