@@ -404,7 +404,9 @@ class Controller:
         else:
             mods = active_mod[active_mod >= 0]
             b_mods = self._b[mods]
-            best = int(mods[b_mods == b_mods.max()].min())  # ties: lowest module id
+            tied = mods[b_mods == b_mods.max()]
+            # Ties: j itself when it is among the best (nothing better to borrow), else the lowest id.
+            best = j if bool((tied == j).any()) else int(tied.min())
             pa_idx = int(self._pa[best])
         pa_deg = wrap_deg(pa_idx * cfg.direction_step_deg)
         mu = float(self._weights[members] @ a_j)                       # eq. 6.1

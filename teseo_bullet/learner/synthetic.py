@@ -13,6 +13,11 @@ The default world is a room with a cup-shaped obstacle open towards the start: h
 straight for the goal leads into the cup, like the paper's dead end. ``convex_world()`` has
 only convex blocks; with ``SyntheticTask(memory=False)`` the reflexes are memoryless (turn
 left until free), which a memoryless learner can imitate consistently.
+
+``SyntheticWorld.from_world`` flattens a world file (e.g. the office) into rectangles, and
+``SyntheticTask(reflexes="robot")`` drives the robot's own reflexes
+(``teseo_bullet.task.reflexes``) instead of the simple ones: together a noise-free,
+physics-free stand-in for the PyBullet experiment that runs a 15-trial run in about a second.
 """
 
 from __future__ import annotations
@@ -22,9 +27,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from typing import TYPE_CHECKING
+
 from teseo_bullet.learner.controller import Controller, wrap_deg
 from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, reinforcement
 from teseo_bullet.task.situation import SituationConfig, situation
+
+if TYPE_CHECKING:
+    from teseo_bullet.world import World
 
 N_DIRECTIONS = 16
 DIRECTION_STEP_DEG = 22.5
@@ -58,6 +68,29 @@ class SyntheticWorld:
     goal_radius: float = 0.25     # SPEC §1
     ir_max_m: float = 0.6         # paper: IR sees 0–0.6 m
     sonar_max_m: float = 6.5      # paper: Polaroid 6500
+
+    @classmethod
+    def from_world(cls, world: World, *, start_offset: tuple[float, float] = (0.0, 0.0),
+                   robot_radius: float = 0.23) -> SyntheticWorld:
+        """The world file's layout as rectangles: each obstacle becomes its axis-aligned bounding
+        box (exact for the unrotated boxes of the built-in worlds; a cylinder becomes the square
+        around it, a rotated box the rectangle around it). Bounds, start (moved by
+        ``start_offset``, m), goal and goal radius are the world's; the robot radius is the
+        Nomad's 0.23 m unless given."""
+        boxes = []
+        for ob in world.obstacles:
+            cx, cy = ob.center
+            if ob.shape == "cylinder":
+                hx = hy = ob.size[0] / 2.0
+            else:
+                c, s_ = abs(math.cos(ob.yaw)), abs(math.sin(ob.yaw))
+                hx = (ob.size[0] * c + ob.size[1] * s_) / 2.0
+                hy = (ob.size[0] * s_ + ob.size[1] * c) / 2.0
+            boxes.append((cx - hx, cy - hy, cx + hx, cy + hy))
+        return cls(bounds=tuple(float(v) for v in world.bounds), boxes=tuple(boxes),
+                   start=(world.start[0] + start_offset[0], world.start[1] + start_offset[1]),
+                   goal=(float(world.goal[0]), float(world.goal[1])), robot_radius=robot_radius,
+                   goal_radius=float(world.goal_radius))
 
     def all_boxes(self) -> np.ndarray:
         """(M, 4) obstacles including the four boundary walls (0.1 m thick, outside the bounds)."""
@@ -103,8 +136,11 @@ class SyntheticTask:
 
     def __init__(self, world: SyntheticWorld | None = None, *, reflex_margin_m: float = 0.25,
                  avoid_distance_m: float = 0.2, track_range_m: float = 0.6, memory: bool = True,
-                 reinforcement_config: ReinforcementConfig | None = None) -> None:
+                 reinforcement_config: ReinforcementConfig | None = None, reflexes: str = "simple") -> None:
+        if reflexes not in ("simple", "robot"):
+            raise ValueError(f"reflexes must be 'simple' or 'robot', got {reflexes!r}")
         self.world = SyntheticWorld() if world is None else world
+        self.reflexes = reflexes  # "simple": the Bug reflexes below; "robot": the robot's own
         self.reflex_margin_m = reflex_margin_m      # clearance the reflexes keep while moving
         self.avoid_distance_m = avoid_distance_m    # closer than this, avoid-collision takes over
         self.track_range_m = track_range_m          # no obstacle this near: the tracked boundary is lost
@@ -120,6 +156,13 @@ class SyntheticTask:
         self._tracking = False
         self._side = 1
         self._hit_distance = math.inf
+        self._robot_reflexes = None
+        if reflexes == "robot":
+            from teseo_bullet.task.reflexes import ReflexConfig, Reflexes
+
+            self._robot_reflexes = Reflexes(ReflexConfig(robot_radius_m=self.world.robot_radius,
+                                                         step_m=self.world.step_m), self.scfg)
+        self._x = self.sense()[0]
 
     # ------------------------------------------------------------------ geometry
     def goal_vector(self) -> tuple[float, float]:
@@ -153,7 +196,11 @@ class SyntheticTask:
         self.state = SyntheticState(np.array(self.world.start, dtype=np.float64), self.goal_vector()[1])
         self._tracking = False
         self._hit_distance = math.inf
-        return self.sense()
+        if self._robot_reflexes is not None:
+            self._robot_reflexes.reset()
+        x, info = self.sense()
+        self._x = x
+        return x, info
 
     def reached(self) -> bool:
         return self.goal_vector()[0] <= self.world.goal_radius
@@ -167,7 +214,10 @@ class SyntheticTask:
         collided = free < self.world.step_m
         if not collided:
             self.state = SyntheticState(self.state.position + self.world.step_m * u[0], heading)
+        if self._robot_reflexes is not None:
+            self._robot_reflexes.note_action(action_deg, stopped=collided)
         x, info = self.sense()
+        self._x = x
         facing = facing_min_range(info["ranges"], info["ranges"], action_deg, self.rcfg)
         z = reinforcement(action_deg, facing, collided, False, self.rcfg)
         info["collision"] = float(collided)
@@ -183,6 +233,9 @@ class SyntheticTask:
 
     def reflex(self) -> tuple[float, str]:
         """The subsumption reflexes (SPEC §6): (action_deg, behaviour name)."""
+        if self._robot_reflexes is not None:
+            proposal = self._robot_reflexes.propose(self._x, self.goal_vector()[0])
+            return proposal.action_deg, proposal.behaviour
         pos = self.state.position
         dist, goal_dir = self.goal_vector()
         dirs = self._dirs()

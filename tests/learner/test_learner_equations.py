@@ -140,6 +140,20 @@ def test_prototype_switch_every_k_exp_uses(c, expected_pa):
     assert d.module == 0 and d.prototype_deg == expected_pa
 
 
+def test_prototype_switch_keeps_the_winners_own_prototype_on_a_tie():
+    # Module 1 wins (its exemplar is nearer); modules 0 and 2 are activated too. b: 0 ties with 1,
+    # 2 is worse: nothing is better than the winner, so it keeps 90° (not module 0's 135°).
+    ctl = build([[0.0, 0.0], [0.3, 0.0], [0.0, 0.3]], [0, 1, 2], [0.0, 0.0, 0.0], b=[-1.0, -1.0, -4.0],
+                d=[0.4, 0.4, 0.4], c=[0, 3, 0], pa_deg=[135.0, 90.0, 45.0])
+    d = ctl.decide([0.25, 0.0], 0.0, None, -1.0)
+    assert d.module == 1 and d.prototype_deg == 90.0
+    # Two others tie above the winner: the lower id is borrowed.
+    ctl = build([[0.0, 0.0], [0.3, 0.0], [0.0, 0.3]], [0, 1, 2], [0.0, 0.0, 0.0], b=[-0.5, -1.0, -0.5],
+                d=[0.4, 0.4, 0.4], c=[0, 3, 0], pa_deg=[135.0, 90.0, 45.0])
+    d = ctl.decide([0.25, 0.0], 0.0, None, -1.0)
+    assert d.module == 1 and d.prototype_deg == 135.0
+
+
 def test_literal_k_exp_reading_switches_at_c_zero_too():
     ctl = build([[0.0, 0.0], [0.3, 0.0]], [0, 1], [0.0, 0.0], b=[-2.0, -1.0], d=[0.4, 0.4], c=[0, 0],
                 pa_deg=[0.0, 135.0], k_exp_at_zero=True)

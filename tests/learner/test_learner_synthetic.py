@@ -95,3 +95,48 @@ def test_learning_runs_hand_control_from_reflexes_to_the_network_without_getting
     assert share_first > 0.5
     assert share_late < 0.5 * share_first
     assert steps[:, 9:].mean() < 1.5 * steps[:, 0].mean()
+
+
+def test_a_world_file_flattens_to_its_rectangles():
+    from teseo_bullet.world import load_world
+
+    world = load_world("office")
+    flat = SyntheticWorld.from_world(world, start_offset=(0.05, -0.02))
+    assert len(flat.boxes) == len(world.obstacles)
+    by_name = dict(zip((ob.name for ob in world.obstacles), flat.boxes))
+    # office.toml: desk centre (3.7, 2.25), size 1.6 x 0.7; table a cylinder of diameter 0.7 at (1.65, 2.0)
+    assert by_name["desk"] == pytest.approx((2.9, 1.9, 4.5, 2.6))
+    assert by_name["table"] == pytest.approx((1.3, 1.65, 2.0, 2.35))
+    assert flat.bounds == world.bounds and flat.goal == world.goal and flat.goal_radius == world.goal_radius
+    assert flat.start == pytest.approx((world.start[0] + 0.05, world.start[1] - 0.02))
+    assert flat.robot_radius == 0.23
+
+
+def test_the_robots_own_reflexes_drive_the_flattened_office_to_the_goal():
+    from teseo_bullet.world import load_world
+
+    world = load_world("office")
+    lengths = []
+    for offset in ((0.0, 0.0), (0.1, 0.0), (0.0, 0.1), (-0.1, -0.05)):
+        task = SyntheticTask(SyntheticWorld.from_world(world, start_offset=offset), reflexes="robot")
+        x, info = task.reset()
+        for n in range(1, 301):
+            action, behaviour = task.reflex()
+            assert behaviour in ("avoid_collision", "move_to_goal", "track_boundary")
+            x, z, reached, info = task.step(action)
+            if reached:
+                break
+        assert reached, offset
+        lengths.append(n)
+    # the reflexes' loop through the dead-end pocket, as in the PyBullet office (≈ 80 steps)
+    assert all(70 <= n <= 200 for n in lengths), lengths
+    # noise-free: a second task from the same start repeats the first trial exactly
+    again = SyntheticTask(SyntheticWorld.from_world(world), reflexes="robot")
+    again.reset()
+    for n in range(1, 301):
+        _, _, reached, _ = again.step(again.reflex()[0])
+        if reached:
+            break
+    assert n == lengths[0]
+    with pytest.raises(ValueError, match="reflexes must be"):
+        SyntheticTask(reflexes="bug")
