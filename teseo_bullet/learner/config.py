@@ -97,6 +97,19 @@ class LearnerConfig:
     every b along a known path stays near the no-module estimate whatever the path cost, and
     'the activated module with the best b' (k_exp) is then chosen by noise. A number uses that
     rate for both signs in the replay, so b follows the return the successful trial actually got."""
+    settle_factor: float = 0.0
+    """When a trial reaches the goal with a total reinforcement of at least settle_factor · b̂₀
+    (b̂₀: the no-module estimate of the trial's first situation, the return of a clear straight
+    run), every module on its path *settles* (ours; 0 = never, the chapter read literally). A
+    settled module keeps its prototype, its width and its exemplars: no k_exp switch (c_j is
+    reset to 0 and stays), no exemplar tuning, no d, c or pa change on reward or penalty, and
+    the goal replay leaves its pa; only b_j keeps learning (eq. 6.5). Its first 'rather badly'
+    step unsettles it instead of leaving an exemplar of no module; the next one acts as §6.3
+    says. A route that reaches the goal well is thus kept as it is, while a blocked one is
+    still abandoned. Without it, a route found by the k_exp switch was lost again within a
+    few trials: the switch kept firing along it, tuning moved the winners' boundaries, and one
+    noisy step left an exemplar that handed control to the reflexes (docs/learner.md,
+    "Settled routes")."""
     defer_new_exemplars: bool = False
     """Whether an exemplar that growth put into a module during the current trial waits for the
     trial's end before it can win (ours; False = the chapter read literally). The 40-vector
@@ -150,6 +163,9 @@ class LearnerConfig:
             rate("replay_beta")
         if self.td_mode not in TD_MODES:
             raise ConfigError(f"learner config: td_mode must be one of {TD_MODES}, got {self.td_mode!r}")
+        if not (isinstance(self.settle_factor, (int, float)) and not isinstance(self.settle_factor, bool)
+                and math.isfinite(self.settle_factor) and self.settle_factor >= 0):
+            raise ConfigError(f"learner config: settle_factor must be a finite number ≥ 0, got {self.settle_factor!r}")
         if self.unassigned_radius is not None:
             positive("unassigned_radius")
         if self.d_max is not None and not (isinstance(self.d_max, (int, float)) and self.d_max >= self.k_d):
@@ -204,11 +220,12 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # Ours: what makes the learner find and keep the short route in the simulated office
     # (measured in docs/learner.md, "A learner that learns the office"). It departs from the
     # paper in k_d (0.8 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
-    # (σ = 0: the k_exp switch to the best-valued active module is the only exploration).
+    # (σ = 0: the k_exp switch to the best-valued active module is the only exploration), and
+    # a route that reaches the goal within 3 b̂₀ settles (docs/learner.md, "Settled routes").
     "ours": {
         "k_d": 0.8, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
-        "defer_new_exemplars": True, "td_mode": "module",
+        "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
     },
 }
 

@@ -5,7 +5,8 @@ State lives in contiguous numpy arrays grown by doubling:
 * exemplars — centres ``(capacity, n_inputs)`` float64, the module each belongs to (−1 for
   an exemplar of §6.3 that belongs to no module), the weight of its link to the output unit
   (degrees) and its receptive-field width (the module's d_j, or ``config.u_radius``);
-* modules — b_j, d_j, c_j and the prototypical action pa_j (stored as a direction index).
+* modules — b_j, d_j, c_j, the prototypical action pa_j (stored as a direction index) and
+  whether the module has settled (``LearnerConfig.settle_factor``).
 
 Per-step work is a few numpy expressions over those arrays; there is no Python loop over
 exemplars or modules on the decide/learn path. Distances are screened with one
@@ -85,6 +86,8 @@ class Controller:
         self._d = np.zeros(8)
         self._c = np.zeros(8, dtype=np.int64)
         self._pa = np.zeros(8, dtype=np.int64)  # direction index 0..n_directions-1
+        self._settled = np.zeros(8, dtype=bool)
+        self._trial_b_hat: float | None = None  # b̂ of the trial's first situation (settle_factor)
         self._n_m = 0
         self._path_module: list[int] = []
         self._path_action: list[float] = []
@@ -157,6 +160,11 @@ class Controller:
         return self._ro(self._c[: self._n_m])
 
     @property
+    def settled(self) -> np.ndarray:
+        """(n_modules,) whether each module has settled (``LearnerConfig.settle_factor``; read-only view)."""
+        return self._ro(self._settled[: self._n_m])
+
+    @property
     def pa_deg(self) -> np.ndarray:
         """(n_modules,) prototypical actions, degrees in [−180, 180)."""
         return self._idx_to_deg(self._pa[: self._n_m])
@@ -174,7 +182,7 @@ class Controller:
     def tables(self) -> dict[str, dict[str, np.ndarray]]:
         """Plain copies of the state: ``{"modules": {...}, "exemplars": {...}}`` for DataFrames.
 
-        modules: id, b, d, c, pa_deg, n_exemplars. exemplars: id, module, weight, radius,
+        modules: id, b, d, c, pa_deg, settled, n_exemplars. exemplars: id, module, weight, radius,
         centre (an (n, n_inputs) array) and v_00 … v_{n_inputs−1} (its columns).
         """
         n_e, n_m = self._n_e, self._n_m
@@ -196,6 +204,7 @@ class Controller:
             "d": self._d[:n_m].copy(),
             "c": self._c[:n_m].copy(),
             "pa_deg": self.pa_deg.copy(),
+            "settled": self._settled[:n_m].copy(),
             "n_exemplars": counts,
         }
         return {"modules": modules, "exemplars": exemplars}
@@ -242,7 +251,7 @@ class Controller:
     def _grow_modules(self) -> None:
         cap = 2 * self._b.shape[0]
         n = self._n_m
-        for name in ("_b", "_d", "_c", "_pa"):
+        for name in ("_b", "_d", "_c", "_pa", "_settled"):
             old = getattr(self, name)
             new = np.zeros(cap, dtype=old.dtype)
             new[:n] = old[:n]
@@ -268,6 +277,7 @@ class Controller:
         self._d[m] = self._config.k_d
         self._c[m] = 0
         self._pa[m] = pa_idx
+        self._settled[m] = False
         self._n_m += 1
         return m
 
@@ -385,6 +395,8 @@ class Controller:
             raise RuntimeError("Controller.decide called twice without learn in between")
         x = self._check_x(x, "x")
         cfg = self._config
+        if self._trial_b_hat is None:
+            self._trial_b_hat = float(b_estimate)
         # Screen wide enough for growth's overlap test too (one pass serves both).
         extra = cfg.k_d if cfg.growth_overlap == "spheres" else 0.0
         cand, dist, act, pos, winner = self._classify(x, extra, cached=True)
@@ -398,8 +410,9 @@ class Controller:
         in_j = active_mod == j
         members, a_j = active_ex[in_j], act[pos[in_j]]
         # Prototype: pa_j unless c_j is divisible by k_exp; then the best-b activated module's.
+        # A settled module never switches (its c_j stays 0; checked too for loaded states).
         c_j = int(self._c[j])
-        if c_j % cfg.k_exp != 0 or (c_j == 0 and not cfg.k_exp_at_zero):
+        if c_j % cfg.k_exp != 0 or (c_j == 0 and not cfg.k_exp_at_zero) or self._settled[j]:
             pa_idx = int(self._pa[j])
         else:
             mods = active_mod[active_mod >= 0]
@@ -514,6 +527,15 @@ class Controller:
             # §6.1: the module growth put the situation into is j(t); only its b learns.
             self._b[j] += beta * delta                                                  # eq. 6.5
             opportunity = "unexperienced"
+        elif self._settled[j]:
+            # A settled module keeps its route; only its value follows the returns.
+            if delta >= cfg.k_z:
+                opportunity = "within"
+                self._b[j] += beta * delta                                              # eq. 6.5
+            else:
+                # The first 'rather badly' step unsettles it; the next one is §6.3's.
+                opportunity = "badly"
+                self._settled[j] = False
         elif delta >= cfg.k_z:
             opportunity = "within"
             members, a = p.members, p.act
@@ -566,12 +588,27 @@ class Controller:
         """Close a trial: on reaching the goal replay the path in reverse (§6.4); clear it."""
         if reached:
             self._replay()
+            self._settle_path()
+        self._trial_b_hat = None
         self._path_module.clear()
         self._path_action.clear()
         self._path_z.clear()
         self._pending = None
         self._carry_z = 0.0
         self._trial_first_e = self._n_e
+
+    def _settle_path(self) -> None:
+        """settle_factor: a trial that reached the goal this well settles the modules of its path."""
+        kappa = self._config.settle_factor
+        if kappa <= 0.0 or self._trial_b_hat is None or not self._path_module:
+            return
+        total = 0.0
+        for z in self._path_z:
+            total += z
+        if total >= kappa * self._trial_b_hat:
+            mods = np.unique(np.asarray(self._path_module, dtype=np.int64))
+            self._settled[mods] = True
+            self._c[mods] = 0
 
     def _replay(self) -> None:
         """§6.4, from the last step back to the first, pa_j before b_j at every step.
@@ -593,7 +630,7 @@ class Controller:
                     t -= 1
                     z += self._path_z[t]
             delta = z + v_next - float(self._b[j])
-            if delta >= cfg.k_z:
+            if delta >= cfg.k_z and not self._settled[j]:
                 self._pa[j] = self._closer_prototype(self._path_action[t], int(self._pa[j]))
             if cfg.replay_beta is not None:
                 beta = cfg.replay_beta
@@ -645,18 +682,28 @@ class Controller:
     # ------------------------------------------------------------------ construction from arrays
     @classmethod
     def from_arrays(cls, config: LearnerConfig | None = None, *, centres: Any, exemplar_module: Any, weights: Any,
-                    b: Any, d: Any, c: Any, pa_deg: Any, rng: np.random.Generator | None = None) -> Controller:
+                    b: Any, d: Any, c: Any, pa_deg: Any, settled: Any = None,
+                    rng: np.random.Generator | None = None) -> Controller:
         """A controller with the given exemplars and modules (e.g. for hand-built maps in tests).
 
         centres (n, n_inputs) in any real values; exemplar_module (n,) ints in [−1, n_modules);
         weights (n,) degrees; b, d, c, pa_deg (n_modules,) with d > 0, c ≥ 0 integers and
-        pa_deg multiples of 360/n_directions. Exemplars of module −1 get width ``u_radius``.
+        pa_deg multiples of 360/n_directions; settled (n_modules,) booleans, default all False.
+        Exemplars of module −1 get width ``u_radius``.
         Raises ``ConfigError`` naming the offending argument.
         """
         ctl = cls(config, rng)
         cfg = ctl._config
         ctl._load_arrays(cfg, centres, exemplar_module, weights, b, d, c, pa_deg, where="Controller.from_arrays")
+        if settled is not None:
+            ctl._set_settled(settled, where="Controller.from_arrays")
         return ctl
+
+    def _set_settled(self, settled: Any, *, where: str) -> None:
+        arr = np.asarray(settled)
+        if arr.shape != (self._n_m,) or not (arr.dtype == bool or arr.size == 0):
+            raise ConfigError(f"{where}: settled must be {self._n_m} booleans, got shape {arr.shape} dtype {arr.dtype}")
+        self._settled[: self._n_m] = arr
 
     def _load_arrays(self, cfg: LearnerConfig, centres: Any, exemplar_module: Any, weights: Any, b: Any, d: Any,
                      c: Any, pa_deg: Any, *, where: str) -> None:
@@ -713,6 +760,7 @@ class Controller:
         self._c, self._pa = np.zeros(cap_m, dtype=np.int64), np.zeros(cap_m, dtype=np.int64)
         self._b[:n_m], self._d[:n_m], self._c[:n_m] = bb, dd, cc
         self._pa[:n_m] = idx.astype(np.int64) % cfg.n_directions
+        self._settled = np.zeros(cap_m, dtype=bool)
         self._radius = np.zeros(cap_e)
         self._radius[:n] = np.where(em >= 0, dd[np.maximum(em, 0)] if n_m else 0.0, cfg.u_radius)
         self._n_e, self._n_m = n, n_m
@@ -733,6 +781,7 @@ class Controller:
             "config": self._config.to_dict(),
             "rng": _jsonable(self._rng.bit_generator.state),
             "carry_z": self._carry_z,
+            "trial_b_hat": self._trial_b_hat,
             "trial_first_exemplar": self._trial_first_e,
             "pending": None if p is None else {"kind": p.kind, "module": p.module, "action_deg": p.action_deg,
                                                "l": p.l, "mu": p.mu, "sigma": p.sigma},
@@ -743,6 +792,7 @@ class Controller:
             "centres": self._centres[:n_e], "exemplar_module": self._ex_module[:n_e],
             "weights": self._weights[:n_e], "radius": self._radius[:n_e],
             "b": self._b[:n_m], "d": self._d[:n_m], "c": self._c[:n_m], "pa_deg": self.pa_deg,
+            "settled": self._settled[:n_m],
             "path_module": np.array(self._path_module, dtype=np.int64),
             "path_action_deg": np.array(self._path_action, dtype=np.float64),
             "path_z": np.array(self._path_z, dtype=np.float64),
@@ -805,6 +855,13 @@ class Controller:
         ctl._path_z = [float(v) for v in arrays["path_z"]]
         if not (len(ctl._path_module) == len(ctl._path_action) == len(ctl._path_z)):
             raise DatasetError(f"learner snapshot {path}: path arrays differ in length")
+        if "settled" in arrays:   # absent in snapshots written before settle_factor: none settled
+            try:
+                ctl._set_settled(arrays["settled"], where=f"learner snapshot {path}")
+            except ConfigError as exc:
+                raise DatasetError(str(exc)) from None
+        tb = meta.get("trial_b_hat")
+        ctl._trial_b_hat = None if tb is None else float(tb)
         ctl._carry_z = float(meta.get("carry_z", 0.0))
         ctl._trial_first_e = int(meta.get("trial_first_exemplar", 0))
         pend = meta.get("pending")

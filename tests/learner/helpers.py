@@ -16,11 +16,12 @@ def config(**overrides) -> LearnerConfig:
     return LearnerConfig(**base)
 
 
-def build(centres, module, weights, b, d, c, pa_deg, *, seed: int = 7, **overrides) -> Controller:
+def build(centres, module, weights, b, d, c, pa_deg, *, seed: int = 7, settled=None, **overrides) -> Controller:
     return Controller.from_arrays(
         config(**overrides), centres=np.asarray(centres, dtype=float), exemplar_module=np.asarray(module),
         weights=np.asarray(weights, dtype=float), b=np.asarray(b, dtype=float), d=np.asarray(d, dtype=float),
-        c=np.asarray(c, dtype=np.int64), pa_deg=np.asarray(pa_deg, dtype=float), rng=np.random.default_rng(seed))
+        c=np.asarray(c, dtype=np.int64), pa_deg=np.asarray(pa_deg, dtype=float),
+        settled=None if settled is None else np.asarray(settled), rng=np.random.default_rng(seed))
 
 
 def first_normal(seed: int = 7) -> float:

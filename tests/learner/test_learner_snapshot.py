@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import pytest
 
 from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.learner import Controller, LearnerConfig
+from teseo_bullet.learner.config import learner_preset
 from teseo_bullet.learner.synthetic import SyntheticTask
 from tests.learner.helpers import build
 
@@ -74,13 +76,17 @@ def first_goal_step(config: LearnerConfig, seed: int) -> int:
     raise AssertionError("trial 1 did not reach the goal")
 
 
-@pytest.mark.parametrize("td_mode", ["step", "module"])
+@pytest.mark.parametrize("td_mode", ["step", "module", "ours"])
 @pytest.mark.parametrize("where", ["at_goal", "mid_trial"])
 def test_save_load_continue_equals_never_saving(tmp_path, where, td_mode):
     # At the goal: trial 1 has just ended before end_trial (the replay path is in the snapshot);
-    # mid-trial: 20 steps into trial 2 (with td_mode 'module', z may be carried as well).
+    # mid-trial: 20 steps into trial 2 (with td_mode 'module', z may be carried as well; with
+    # the 'ours' preset, modules have settled and the trial's b̂₀ is held).
     # A decision pending its learning step is covered below.
-    config = LearnerConfig(td_mode=td_mode)
+    if td_mode == "ours":   # settle_factor 10: trial 1 of the cup world (return ≈ −25 against b̂₀ ≈ −4.5) settles
+        config = dataclasses.replace(learner_preset("ours"), settle_factor=10.0)
+    else:
+        config = LearnerConfig(td_mode=td_mode)
     goal = first_goal_step(config, 9)
     split, at_goal = (goal, True) if where == "at_goal" else (goal + 20, False)
     ref = Controller(config, np.random.default_rng(9))
@@ -92,6 +98,8 @@ def test_save_load_continue_equals_never_saving(tmp_path, where, td_mode):
     task = SyntheticTask()
     state = drive(ctl, task, split, log)
     assert state[2] is at_goal and (ctl.path_length > 0)
+    if td_mode == "ours" and not at_goal:
+        assert ctl.settled.any()
     path = tmp_path / "snap.npz"
     ctl.save(path)
     loaded = Controller.load(path)
