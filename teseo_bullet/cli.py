@@ -21,7 +21,10 @@ from teseo_bullet.errors import TeseoError
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("teseo_bullet.experiments.cli_run", "run an experiment (paper, obstacle, goal-change) into a Parquet dataset"),
-    "validate": ("teseo_bullet.experiments.cli_validate", "check a dataset's schema, row counts, checksums and completeness"),
+    "validate": ("teseo_bullet.experiments.cli_validate",
+                 "check a dataset's schema, row counts, checksums and completeness; replay its learner snapshots"),
+    "controller": ("teseo_bullet.experiments.cli_controller",
+                   "write the learner after a trial of a dataset as a .npz file (replayed from the steps if not stored)"),
     "report": ("teseo_bullet.analysis.cli", "write the paper's figures and Table 1 for a dataset"),
     "trial": ("teseo_bullet.envs.cli", "drive one reflex-only trial in a world; print its outcome and plot it"),
     "world": ("teseo_bullet.world_cli", "check a world file, draw its map, export it as GLB"),

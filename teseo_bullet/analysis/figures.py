@@ -170,7 +170,8 @@ def module_territories(ds: Any, run: int | None = None, trial_list: Sequence[int
             idx = np.linspace(0, len(candidates) - 1, MAX_TERRITORY_PANELS).round().astype(int)
             candidates = [candidates[i] for i in dict.fromkeys(idx.tolist())]
         trial_list = candidates
-    controllers = {int(t): ds.controller(run, int(t)) for t in trial_list}
+    loaded = ds.controllers(run, [int(t) for t in trial_list])  # one replay of the run serves every panel
+    controllers = {int(t): loaded[int(t)] for t in trial_list}
     territories = maps.module_territories(controllers, ds.probe(), goal_id=goal_id)
     world = dataset_worlds(ds)[ds.manifest["world"]["name"]]
     fig = plots.plot_module_territories(territories, world)

@@ -7,7 +7,6 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -16,9 +15,6 @@ from teseo_bullet.experiments.dataset import Dataset, load_manifest, load_steps,
 
 if TYPE_CHECKING:  # pragma: no cover
     from teseo_bullet.world import World
-
-_SNAPSHOT = re.compile(r"^trial-(\d+)\.npz$")
-
 
 def open_dataset(path: str | Path) -> Dataset:
     """Open a dataset folder, saying in one line what is wrong if it is not one."""
@@ -56,12 +52,11 @@ def base_world(ds: Dataset) -> World:
 
 
 def snapshot_trials(ds: Dataset, run: int) -> list[int]:
-    """The trials (1-based) of ``run`` that have a controller snapshot, ascending."""
-    folder = Path(ds.path) / "controller" / f"run-{run:03d}"
-    if not folder.is_dir():
-        return []
-    found = (_SNAPSHOT.match(f.name) for f in folder.iterdir())
-    return sorted(int(m.group(1)) for m in found if m)
+    """The trials (1-based) of ``run`` whose controller snapshot ``ds.controller`` returns, ascending.
+
+    Stored as files or recomputed by replaying the run's steps (the dataset's ``snapshot_mode``).
+    """
+    return ds.snapshot_trials(run)
 
 
 def has_probe(ds: Dataset) -> bool:

@@ -29,6 +29,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="learner settings: paper (default: the chapter's constants) or ours "
                              "(tuned for this simulation; docs/learner.md)")
     parser.add_argument("--out", type=Path, default=None, help="dataset folder (default: datasets/EXPERIMENT)")
+    parser.add_argument("--snapshots", default="replay",
+                        help="the learner's snapshot after every trial: replay (default: the manifest keeps the "
+                             "sha256 of each, and the loader recomputes it from the steps) or files (also written "
+                             "as controller/run-NNN/trial-NN.npz)")
     parser.add_argument("--workers", type=int, default=None,
                         help="local worker processes (default: min(runs, CPU count)); 1 = in this process; "
                              "with --backend ray and no --ray-address, the CPUs of the local Ray")
@@ -45,8 +49,11 @@ def build(args: argparse.Namespace):
     from teseo_bullet import MAX_EPISODE_STEPS
     from teseo_bullet.experiments.backends import BACKENDS
     from teseo_bullet.experiments.config import DEFAULT_RUNS, TeseoConfig, experiment_config
+    from teseo_bullet.experiments.snapshots import SNAPSHOT_MODES
     from teseo_bullet.learner import learner_preset
 
+    if args.snapshots not in SNAPSHOT_MODES:
+        raise ConfigError(f"--snapshots must be one of {', '.join(SNAPSHOT_MODES)}, got {args.snapshots!r}")
     if args.backend not in BACKENDS:
         raise ConfigError(f"--backend must be one of {', '.join(BACKENDS)}, got {args.backend!r}")
     if args.workers is not None and args.workers <= 0:
@@ -78,7 +85,7 @@ def main(args: argparse.Namespace) -> int:
     tree, out = build(args)
     if args.backend == "ray":
         backends.import_ray()
-    plan = plan_experiment(tree, out, resume=args.resume, overwrite=args.overwrite)
+    plan = plan_experiment(tree, out, resume=args.resume, overwrite=args.overwrite, snapshots=args.snapshots)
     exp = tree.experiment
     if not plan.todo_runs and not plan.need_probe:
         print(f"{out}: all {exp.runs} runs already complete")

@@ -62,10 +62,13 @@ def new_manifest(
     base_world: str,
     seed: int,
     runs: int,
+    snapshot_mode: str = "replay",
 ) -> dict[str, Any]:
     """A manifest with every run "partial" (nothing written yet).
 
     ``worlds`` maps each world name used to {"name", "source", "sha256", "text"}.
+    ``snapshot_mode``: "replay" (snapshots recomputed from the steps, checked against the
+    sha256 of each in ``runs[r].snapshots``) or "files" (also stored as .npz files).
     """
     return {
         "schema_version": SCHEMA_VERSION,
@@ -75,8 +78,9 @@ def new_manifest(
         "world": dict(worlds[base_world]),
         "worlds": worlds,
         "seed": {"entropy": int(seed)},
+        "snapshot_mode": snapshot_mode,
         "runs": [
-            {"run": r, "seed": seed_record(ss), "status": PARTIAL, "files": {}}
+            {"run": r, "seed": seed_record(ss), "status": PARTIAL, "files": {}, "snapshots": []}
             for r, ss in enumerate(run_seeds(seed, runs))
         ],
         "files": {},

@@ -8,17 +8,19 @@ number of workers computed it: datasets are byte-identical by construction.
 
 Per decision step (SPEC §3, §7): ``decide`` with the reflex proposal from ``info`` →
 ``env.step([action_deg / 180])`` → ``learn(z, x_next, info_next["b_estimate"])``; at a
-trial's end ``end_trial(reached)`` and a snapshot of the learner.
+trial's end ``end_trial(reached)`` and a snapshot of the learner. Every input of the
+learner is recorded bit for bit (the steps' situation, ``reflex_action_deg``, ``reflex``,
+``b_estimate``, ``reward``; the trials' ``final_*``), so its snapshots can be recomputed
+from the dataset (:mod:`teseo_bullet.experiments.snapshots`); the manifest keeps the sha256
+of each, and ``--snapshots files`` also writes them.
 """
 
 from __future__ import annotations
 
-import io
 import math
 import shutil
 import tempfile
 import time
-import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +47,14 @@ from teseo_bullet.experiments.manifest import (
     write_manifest,
 )
 from teseo_bullet.experiments.recorder import Recorder
-from teseo_bullet.experiments.schema import SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+from teseo_bullet.experiments.schema import FINAL_SITUATION_COLUMNS, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+from teseo_bullet.experiments.snapshots import (  # normalise_zip: still importable from here
+    DEFAULT_SNAPSHOT_MODE,
+    SNAPSHOT_MODES,
+    normalise_zip,  # noqa: F401
+    snapshot_bytes,
+    snapshot_entries,
+)
 from teseo_bullet.experiments.writer import (
     ROW_GROUP_ROWS,
     atomic_write,
@@ -63,10 +72,6 @@ PAPER_TABLE1 = {
     "n_modules": (47.6, 1.96),
 }
 
-# A fixed zip timestamp: np.savez stamps entries with the wall clock, which would make
-# two identical snapshots differ in bytes.
-_ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
-
 Progress = Callable[[dict[str, Any]], None]
 
 
@@ -78,22 +83,8 @@ class RunResult:
     steps: bytes  # Parquet, STEPS_SCHEMA, one row group per trial
     steps_rows: int
     trials: bytes  # Parquet, TRIALS_SCHEMA, this run's rows
-    snapshots: tuple[bytes, ...]  # controller .npz after trial 1, 2, ...
+    snapshots: tuple[bytes, ...]  # controller .npz after trial 1, 2, ... (written only with --snapshots files)
     wall_seconds: float
-
-
-def normalise_zip(data: bytes) -> bytes:
-    """The same zip archive with fixed timestamps, so equal contents give equal bytes."""
-    src = zipfile.ZipFile(io.BytesIO(data))
-    out = io.BytesIO()
-    # deflate: np.load reads it as it reads savez_compressed output
-    with zipfile.ZipFile(out, "w", compression=zipfile.ZIP_DEFLATED) as dst:
-        for info in src.infolist():
-            clean = zipfile.ZipInfo(info.filename, date_time=_ZIP_EPOCH)
-            clean.compress_type = zipfile.ZIP_DEFLATED
-            clean.external_attr = 0o644 << 16
-            dst.writestr(clean, src.read(info.filename))
-    return out.getvalue()
 
 
 def _wrap_deg(a: float) -> float:
@@ -124,7 +115,7 @@ def compute_run(tree: TeseoConfig, run: int, world_texts: dict[str, dict[str, st
     learner = Controller(tree.learner, np.random.default_rng(learner_ss))
     n_trials = total_trials(exp)
     steps = Recorder(STEPS_SCHEMA, capacity=min(exp.max_steps, 120) * n_trials, blocks={"situation": SITUATION_COLUMNS})
-    trials = Recorder(TRIALS_SCHEMA, capacity=n_trials)
+    trials = Recorder(TRIALS_SCHEMA, capacity=n_trials, blocks={"final_situation": FINAL_SITUATION_COLUMNS})
     snapshots: list[bytes] = []
     trial_starts: list[int] = []
     trial = 0
@@ -147,9 +138,7 @@ def compute_run(tree: TeseoConfig, run: int, world_texts: dict[str, dict[str, st
                     learner.end_trial(summary["reached"])
                     trials.append({**summary, "world": world.name, "n_exemplars": learner.n_exemplars,
                                    "n_modules": learner.n_modules})
-                    snap = Path(tmp) / f"trial-{trial:02d}.npz"
-                    learner.save(snap)
-                    snapshots.append(normalise_zip(snap.read_bytes()))
+                    snapshots.append(snapshot_bytes(learner, Path(tmp)))
                     if progress is not None:
                         progress({"run": run, "trial": trial, "steps": summary["steps"], "reached": summary["reached"]})
             finally:
@@ -190,7 +179,9 @@ def _run_trial(env: Any, learner: Any, steps: Recorder, run: int, trial: int, ph
     terminated = truncated = False
     n = 0
     for step in range(max_steps):
-        d = learner.decide(obs, float(info["reflex_action_deg"]), info["reflex"], float(info["b_estimate"]))
+        # The learner's inputs, recorded below exactly as given (obs is float32, as stored).
+        reflex_deg, b_est = float(info["reflex_action_deg"]), float(info["b_estimate"])
+        d = learner.decide(obs, reflex_deg, info["reflex"], b_est)
         action = np.array([_wrap_deg(float(d.action_deg)) / 180.0], dtype=np.float32)
         next_obs, z, terminated, truncated, next_info = env.step(action)
         # the step limit is the runner's (experiment.max_steps), whatever the env's own
@@ -209,6 +200,7 @@ def _run_trial(env: Any, learner: Any, steps: Recorder, run: int, trial: int, ph
             "collision": bool(next_info["collision"]), "emergency": bool(next_info["emergency"]),
             "bumpers": int(next_info["bumpers"]), "min_range": next_info["min_range"],
             "terminated": bool(terminated), "truncated": truncated, "opportunity": lrn.opportunity,
+            "reflex_action_deg": reflex_deg, "b_estimate": b_est,
         })
         total += float(z)
         path += math.hypot(float(next_info["x"]) - float(info["x"]), float(next_info["y"]) - float(info["y"]))
@@ -228,6 +220,8 @@ def _run_trial(env: Any, learner: Any, steps: Recorder, run: int, trial: int, ph
         "collisions": collisions, "emergencies": emergencies, "path_length": path,
         "min_clearance": min_clearance, "reflex_share": reflex_steps / max(1, n),
         "sim_seconds": float(info["t"]),
+        # what the last learn() got as the next situation and b̂ (no step row holds them)
+        "final_b_estimate": float(info["b_estimate"]), "final_situation": obs,
     }
 
 
@@ -292,18 +286,25 @@ def _verify(root: Path, rel: str, entry: dict[str, Any]) -> bool:
     return p.is_file() and p.stat().st_size == entry["bytes"] and sha256_file(p) == entry["sha256"]
 
 
-def plan_experiment(tree: TeseoConfig, out: str | Path, *, resume: bool = False, overwrite: bool = False) -> Plan:
-    """Check every input and the output folder; create nothing. Raises TeseoError subclasses."""
+def plan_experiment(tree: TeseoConfig, out: str | Path, *, resume: bool = False, overwrite: bool = False,
+                    snapshots: str = DEFAULT_SNAPSHOT_MODE) -> Plan:
+    """Check every input and the output folder; create nothing. Raises TeseoError subclasses.
+
+    ``snapshots``: ``replay`` (the manifest keeps each snapshot's sha256; the loader
+    recomputes it from the steps) or ``files`` (the .npz files are written too).
+    """
     out = Path(out)
     if resume and overwrite:
         raise DatasetError("--resume and --overwrite contradict each other: give one")
+    if snapshots not in SNAPSHOT_MODES:
+        raise DatasetError(f"--snapshots must be one of {', '.join(SNAPSHOT_MODES)}, got {snapshots!r}")
     worlds = world_entries(tree)
     config = _json_plain(config_to_dict(tree))
     exp = tree.experiment
     if out.exists() and not out.is_dir():
         raise DatasetError(f"--out {out}: exists and is not a folder")
     occupied = out.is_dir() and not _is_empty_dir(out)
-    fresh_manifest = new_manifest(exp.name, config, worlds, exp.worlds[0], exp.seed, exp.runs)
+    fresh_manifest = new_manifest(exp.name, config, worlds, exp.worlds[0], exp.seed, exp.runs, snapshots)
     if not occupied:
         return Plan(out, fresh_manifest, list(range(exp.runs)), True, {}, True, False)
     has_manifest = (out / MANIFEST).is_file()
@@ -323,6 +324,9 @@ def plan_experiment(tree: TeseoConfig, out: str | Path, *, resume: bool = False,
         old = manifest.get("worlds", {}).get(key, {})
         if old.get("text") != entry["text"]:
             raise DatasetError(f"--resume {out}: world {key!r} differs from the one the dataset was made with")
+    if manifest.get("snapshot_mode") != snapshots:
+        raise DatasetError(f"--resume {out}: dataset was made with --snapshots {manifest.get('snapshot_mode')}, "
+                           f"not {snapshots}")
     # Trust only what verifies: a complete run whose files do not match is redone.
     files = manifest.get("files", {})
     trials_ok = TRIALS_PATH in files and _verify(out, TRIALS_PATH, files[TRIALS_PATH])
@@ -331,7 +335,8 @@ def plan_experiment(tree: TeseoConfig, out: str | Path, *, resume: bool = False,
     todo = []
     for r in manifest["runs"]:
         run = r["run"]
-        ok = trials_all is not None and r["status"] == COMPLETE and all(_verify(out, rel, e) for rel, e in r["files"].items())
+        ok = (trials_all is not None and r["status"] == COMPLETE and len(r.get("snapshots", [])) == total_trials(exp)
+              and all(_verify(out, rel, e) for rel, e in r["files"].items()))
         if ok:
             mask = pc.equal(trials_all.column("run"), pa.scalar(run, pa.int16()))
             tables[run] = trials_all.filter(mask)
@@ -339,6 +344,7 @@ def plan_experiment(tree: TeseoConfig, out: str | Path, *, resume: bool = False,
         if not ok:
             r["status"] = PARTIAL
             r["files"] = {}
+            r["snapshots"] = []
             tables.pop(run, None)
             todo.append(run)
     need_probe = not (PROBE_PATH in files and _verify(out, PROBE_PATH, files[PROBE_PATH]))
@@ -421,13 +427,15 @@ def execute_plan(tree: TeseoConfig, plan: Plan, *, workers: int | None = None, b
         run = task[1]
         files: dict[str, Any] = {}
         files[steps_path(run)] = atomic_write(out / steps_path(run), result.steps, rows=result.steps_rows).to_dict()
-        for i, snap in enumerate(result.snapshots, start=1):
-            files[snapshot_path(run, i)] = atomic_write(out / snapshot_path(run, i), snap).to_dict()
+        if manifest["snapshot_mode"] == "files":
+            for i, snap in enumerate(result.snapshots, start=1):
+                files[snapshot_path(run, i)] = atomic_write(out / snapshot_path(run, i), snap).to_dict()
         tables[run] = pq.read_table(pa.BufferReader(result.trials))
         data = trials_bytes(tables)
         manifest["files"][TRIALS_PATH] = atomic_write(out / TRIALS_PATH, data, rows=sum(t.num_rows for t in tables.values())).to_dict()
         entry = manifest["runs"][run]
         entry["files"] = files
+        entry["snapshots"] = snapshot_entries(result.snapshots)
         entry["status"] = COMPLETE
         manifest["timing"]["runs"][str(run)] = round(result.wall_seconds, 3)
         write_manifest(out, manifest)  # the run counts as complete from here on

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pyarrow as pa
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 N_IR = 16
 N_SONAR = 16
@@ -18,6 +18,8 @@ SONAR_COLUMNS = [f"sonar_{k:02d}" for k in range(N_SONAR)]
 GOAL_COLUMNS = [f"goal_{k}" for k in range(N_GOAL)]
 #: the 40 situation components x(t), in the learner's order (SPEC §4)
 SITUATION_COLUMNS = IR_COLUMNS + SONAR_COLUMNS + GOAL_COLUMNS
+#: the situation sensed at a trial's end (after its last move), in the trials table
+FINAL_SITUATION_COLUMNS = [f"final_{c}" for c in SITUATION_COLUMNS]
 
 _f32 = pa.float32()
 # Strings are plain Arrow strings (so pandas gets str, not categorical); on disk Parquet
@@ -41,7 +43,9 @@ STEPS_SCHEMA = pa.schema(
         pa.field("source", _dict_str, nullable=False),
         pa.field("reflex", _dict_str, nullable=True),
         pa.field("module", pa.int32(), nullable=False),
-        *_floats(["reward", "td_error", "b_value"]),
+        # z exactly as the learner got it (float64: it is computed in float64 from the move)
+        pa.field("reward", pa.float64(), nullable=False),
+        *_floats(["td_error", "b_value"]),
         pa.field("n_exemplars", pa.int32(), nullable=False),
         pa.field("n_modules", pa.int32(), nullable=False),
         pa.field("collision", pa.bool_(), nullable=False),
@@ -52,6 +56,9 @@ STEPS_SCHEMA = pa.schema(
         pa.field("truncated", pa.bool_(), nullable=False),
         # added after the agreed layout (so last): which learning case this step was
         pa.field("opportunity", _dict_str, nullable=False),
+        # added for replaying the learner (schema 2): the rest of decide()'s inputs, bit-exact
+        pa.field("reflex_action_deg", pa.float64(), nullable=False),
+        pa.field("b_estimate", pa.float64(), nullable=False),
     ]
 )
 
@@ -74,6 +81,10 @@ TRIALS_SCHEMA = pa.schema(
         pa.field("n_exemplars", pa.int32(), nullable=False),
         pa.field("n_modules", pa.int32(), nullable=False),
         pa.field("sim_seconds", pa.float64(), nullable=False),
+        # added for replaying the learner (schema 2): learn()'s next situation and b̂ at the
+        # trial's last step, which no step row holds (the next trial starts from a reset)
+        pa.field("final_b_estimate", pa.float64(), nullable=False),
+        *_floats(FINAL_SITUATION_COLUMNS),
     ]
 )
 

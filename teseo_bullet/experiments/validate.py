@@ -1,4 +1,9 @@
-"""Check a dataset against its manifest: schemas, row counts, sizes, checksums, completeness."""
+"""Check a dataset against its manifest: schemas, row counts, sizes, checksums, completeness.
+
+Every run's learner is also replayed from the recorded steps, and the snapshot after each
+trial is compared with the sha256 the manifest records for it (in both snapshot modes; with
+``--snapshots files`` the stored files are checked as well).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from teseo_bullet.errors import DatasetError
@@ -20,6 +26,7 @@ from teseo_bullet.experiments.manifest import (
     steps_path,
 )
 from teseo_bullet.experiments.schema import SCHEMAS
+from teseo_bullet.experiments.snapshots import SNAPSHOT_MODES, recorded_sha256, replayed_snapshots
 from teseo_bullet.experiments.writer import sha256_file
 
 
@@ -34,11 +41,13 @@ class Summary:
     steps: int
     files: int
     bytes: int
+    snapshots: int = 0  # snapshots recomputed by replay and matched to the manifest
 
     def line(self, path: Path) -> str:
         return (
             f"{path}: valid — {self.runs} runs, {self.trials} trials, {self.steps} steps, "
-            f"{self.files} files, {self.bytes} bytes ({self.bytes / max(1, self.steps):.1f} bytes/step)"
+            f"{self.files} files, {self.bytes} bytes ({self.bytes / max(1, self.steps):.1f} bytes/step), "
+            f"{self.snapshots} snapshots replayed"
         )
 
 
@@ -79,9 +88,13 @@ def validate_dataset(path: str | Path) -> Summary:
         shared = manifest["files"]
     except (KeyError, TypeError) as exc:
         raise CorruptDataset(f"{root / 'manifest.json'}: missing key {exc}") from None
+    mode = manifest.get("snapshot_mode")
+    if mode not in SNAPSHOT_MODES:
+        raise CorruptDataset(f"{root / 'manifest.json'}: snapshot_mode is {mode!r}, expected one of {', '.join(SNAPSHOT_MODES)}")
     n_files = 0
     n_bytes = 0
     n_steps = 0
+    n_snapshots = 0
     incomplete = [r["run"] for r in runs if r.get("status") != COMPLETE]
     if incomplete:
         raise CorruptDataset(f"{root}: runs {incomplete} are not complete (resume with 'teseo-bullet run --resume')")
@@ -113,6 +126,9 @@ def validate_dataset(path: str | Path) -> Summary:
         assert steps is not None
         if np.any(steps.column("run").to_numpy() != run):
             raise CorruptDataset(f"{root / rel}: 'run' column is not {run} everywhere")
+        if len(r.get("snapshots") or []) != n_trials:
+            raise CorruptDataset(f"{root / 'manifest.json'}: run {run} has {len(r.get('snapshots') or [])} snapshot "
+                                 f"records, not one per trial ({n_trials})")
         s_trial = steps.column("trial").to_numpy()
         s_step = steps.column("step").to_numpy()
         for trial in range(1, n_trials + 1):
@@ -122,13 +138,29 @@ def validate_dataset(path: str | Path) -> Summary:
                 raise CorruptDataset(f"{root / rel}: trial {trial} has {len(idx)} step rows, trials.parquet says {want}")
             if not np.array_equal(idx, np.arange(want)):
                 raise CorruptDataset(f"{root / rel}: trial {trial} steps are not 0..{want - 1} in order")
-            snap = snapshot_path(run, trial)
-            if snap not in files:
-                raise CorruptDataset(f"{root / 'manifest.json'}: run {run} has no entry for {snap}")
+            try:
+                sha = recorded_sha256(r, trial, str(root / "manifest.json"))
+            except DatasetError as exc:
+                raise CorruptDataset(str(exc)) from None
+            if mode == "files":
+                snap = snapshot_path(run, trial)
+                if snap not in files:
+                    raise CorruptDataset(f"{root / 'manifest.json'}: run {run} has no entry for {snap}")
+                if files[snap]["sha256"] != sha:
+                    raise CorruptDataset(f"{root / 'manifest.json'}: run {run}, trial {trial}: the entry for {snap} "
+                                         "and the snapshot record differ in sha256")
         for rel_file, entry in files.items():
             if rel_file != rel:  # the steps file was checked above
                 _check_file(root, rel_file, entry, None)
             n_files += 1
             n_bytes += entry["bytes"]
+        # The learner replayed from the recorded inputs must give every recorded snapshot.
+        run_trials = trials.filter(pc.equal(trials.column("run"), pa.scalar(run, trials.schema.field("run").type)))
+        try:
+            replayed_snapshots(manifest, run, steps, run_trials, range(1, n_trials + 1), where=str(root / rel))
+        except DatasetError as exc:
+            raise CorruptDataset(str(exc)) from None
+        n_snapshots += n_trials
         n_steps += steps.num_rows
-    return Summary(runs=len(runs), trials=len(runs) * n_trials, steps=n_steps, files=n_files, bytes=n_bytes)
+    return Summary(runs=len(runs), trials=len(runs) * n_trials, steps=n_steps, files=n_files, bytes=n_bytes,
+                   snapshots=n_snapshots)

@@ -116,7 +116,9 @@ def write_synthetic_dataset(
 
     (root / "steps").mkdir(exist_ok=True)
     trial_rows: list[dict[str, Any]] = []
+    snapshot_records: dict[int, list[dict[str, Any]]] = {}
     for run in range(runs):
+        snapshot_records[run] = []
         step_rows: list[dict[str, Any]] = []
         trial = 0
         for phase, n in phases:
@@ -169,6 +171,9 @@ def write_synthetic_dataset(
                 if snapshots:
                     path = root / "controller" / f"run-{run:03d}" / f"trial-{trial:02d}.npz"
                     synthetic_controller(probe_x, trial, rng).save(path)
+                    data = path.read_bytes()
+                    snapshot_records[run].append({"trial": trial, "bytes": len(data),
+                                                  "sha256": hashlib.sha256(data).hexdigest()})
         pq.write_table(_table(pd.DataFrame(step_rows), STEPS_SCHEMA), root / "steps" / f"run-{run:03d}.parquet")
     pq.write_table(_table(pd.DataFrame(trial_rows), TRIALS_SCHEMA), root / "trials.parquet")
 
@@ -181,7 +186,10 @@ def write_synthetic_dataset(
         "world": worlds[world],
         "worlds": worlds,
         "seed": {"entropy": seed},
-        "runs": [{"run": r, "seed": {"entropy": seed, "spawn_key": [r]}, "status": "complete", "files": {}} for r in range(runs)],
+        # the snapshots are files (hand-built controllers: there is no learner to replay)
+        "snapshot_mode": "files",
+        "runs": [{"run": r, "seed": {"entropy": seed, "spawn_key": [r]}, "status": "complete", "files": {},
+                  "snapshots": snapshot_records[r]} for r in range(runs)],
         "files": {},
         "timing": {},
     }

@@ -47,9 +47,25 @@ def small_dataset(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.fixture(scope="session")
+def small_files_dataset(tmp_path_factory) -> Path:
+    """The reference experiment with ``--snapshots files``: the learner's snapshots stored as .npz files."""
+    out = tmp_path_factory.mktemp("ref-files") / "small"
+    assert run_cli("run", *SMALL_ARGS, "--workers", "1", "--snapshots", "files", "--out", str(out)) == 0
+    return out
+
+
 @pytest.fixture
 def small_copy(small_dataset, tmp_path) -> Path:
     """A private copy of the reference dataset that a test may damage."""
     dst = tmp_path / "copy"
     shutil.copytree(small_dataset, dst)
+    return dst
+
+
+@pytest.fixture
+def small_files_copy(small_files_dataset, tmp_path) -> Path:
+    """A private copy of the ``--snapshots files`` dataset that a test may damage."""
+    dst = tmp_path / "copy-files"
+    shutil.copytree(small_files_dataset, dst)
     return dst

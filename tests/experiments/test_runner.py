@@ -20,6 +20,7 @@ from teseo_bullet.experiments.config import TeseoConfig, experiment_config
 from teseo_bullet.experiments.dataset import Dataset, load_steps, load_trials
 from teseo_bullet.experiments.runner import compute_run, world_entries
 from teseo_bullet.experiments.schema import PROBE_SCHEMA, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+from teseo_bullet.experiments.snapshots import replayed_snapshots
 
 from .conftest import (
     SMALL_ARGS,
@@ -50,9 +51,9 @@ def test_loader_frames_equal_what_the_runner_produced(small_dataset):
     assert got["run"].dtype == np.int16 and (got["run"] == 1).all()
     expected_trials = pq.read_table(io.BytesIO(result.trials)).to_pandas()
     pd.testing.assert_frame_equal(ds.trials(runs=[1]), expected_trials)
-    # the snapshot files are the worker's snapshots and load without the simulator
-    for trial, snap in enumerate(result.snapshots, start=1):
-        assert ds.snapshot_path(1, trial).read_bytes() == snap
+    # the snapshots replayed from the steps are the worker's, and load without the simulator
+    assert ds.snapshot_mode == "replay" and not (small_dataset / "controller").exists()
+    assert ds.snapshots(1, range(1, SMALL_TRIALS + 1)) == dict(enumerate(result.snapshots, start=1))
     c = ds.controller(1, SMALL_TRIALS)
     assert c.n_exemplars == int(expected_trials["n_exemplars"].iloc[-1])
     assert c.n_modules == int(expected_trials["n_modules"].iloc[-1])
@@ -67,9 +68,18 @@ def test_dataset_contents_are_consistent(small_dataset):
     assert len(trials) == SMALL_RUNS * SMALL_TRIALS
     counts = steps.groupby(["run", "trial"]).size()
     np.testing.assert_array_equal(counts.to_numpy(), trials.set_index(["run", "trial"])["steps"].to_numpy())
-    # total reinforcement is the sum of the step rewards (float32 in steps, float64 in trials)
+    # total reinforcement is the sum of the step rewards (both float64, summed in step order)
     sums = steps.groupby(["run", "trial"])["reward"].sum().to_numpy(dtype=float)
-    np.testing.assert_allclose(sums, trials["total_reinforcement"].to_numpy(), rtol=0, atol=1e-4)
+    np.testing.assert_allclose(sums, trials["total_reinforcement"].to_numpy(), rtol=0, atol=1e-9)
+    # the learner's inputs: reflex proposals are prototypical directions, and a reflex step
+    # acts on its proposal; the last step's next situation is in trials' final_* columns
+    assert steps["reward"].dtype == np.float64 and steps["b_estimate"].dtype == np.float64
+    assert (steps["reflex_action_deg"] % 22.5 == 0).all()
+    acted = steps["source"] == "reflex"
+    np.testing.assert_array_equal(steps.loc[acted, "action_deg"], steps.loc[acted, "reflex_action_deg"])
+    assert (steps["b_estimate"] <= 0).all() and (trials["final_b_estimate"] <= 0).all()
+    final = trials[[f"final_{c}" for c in SITUATION_COLUMNS]].to_numpy()
+    assert final.dtype == np.float32 and final.min() >= 0 and final.max() <= 1
     # every trial ends on exactly one terminated or truncated row, its last
     last = steps.groupby(["run", "trial"]).tail(1)
     assert (last["terminated"] | last["truncated"]).all()
@@ -148,8 +158,18 @@ def test_validate_passes_and_catches_damage(small_copy, capsys):
     steps.write_bytes(data)
     assert run_cli("validate", str(small_copy)) == 0
     capsys.readouterr()
-    (small_copy / "controller" / "run-000" / "trial-01.npz").unlink()
+    m = json.loads((small_copy / "manifest.json").read_text())
+    m["runs"][0]["snapshots"].pop()
+    (small_copy / "manifest.json").write_text(json.dumps(m))
     assert run_cli("validate", str(small_copy)) == 1
+    assert f"run 0 has {SMALL_TRIALS - 1} snapshot records, not one per trial ({SMALL_TRIALS})" in capsys.readouterr().err
+
+
+def test_validate_checks_stored_snapshot_files(small_files_copy, capsys):
+    assert run_cli("validate", str(small_files_copy)) == 0
+    assert f"{SMALL_RUNS * SMALL_TRIALS} snapshots replayed" in capsys.readouterr().out
+    (small_files_copy / "controller" / "run-000" / "trial-01.npz").unlink()
+    assert run_cli("validate", str(small_files_copy)) == 1
     assert "trial-01.npz: missing" in capsys.readouterr().err
 
 
@@ -217,7 +237,6 @@ def test_sigkill_then_resume_gives_the_same_dataset(small_dataset, tmp_path):
     assert dataset_files(out) == dataset_files(small_dataset)
     assert manifest_without_timing(out) == manifest_without_timing(small_dataset)
     # a complete run whose file was lost is redone on resume
-    (out / "controller" / "run-002" / "trial-02.npz").unlink()
     (out / "steps" / "run-002.parquet").write_bytes(b"garbage")
     assert run_cli("run", *SMALL_ARGS, "--workers", "1", "--out", str(out), "--resume") == 0
     assert dataset_files(out) == dataset_files(small_dataset)
@@ -248,6 +267,7 @@ def _assert_refused(capsys, out: Path, *argv: str, match: str) -> None:
         (["run", "--world", "/nonexistent/world.toml"], "no such world file"),
         (["run", "--resume", "--overwrite"], "not allowed with"),
         (["run", "--learner", "tuned"], "unknown learner preset 'tuned' (known: paper, ours)"),
+        (["run", "--snapshots", "none"], "--snapshots must be one of replay, files"),
     ],
 )
 def test_bad_inputs_make_no_files(argv, match, tmp_path, capsys):
@@ -270,6 +290,8 @@ def test_occupied_out_and_mismatched_resume(small_copy, tmp_path, capsys):
     _assert_refused(capsys, small_copy, "run", *SMALL_ARGS, "--runs", "4", "--resume", "--out", str(small_copy),
                     match="config.experiment.runs")
     _assert_refused(capsys, small_copy, "run", "obstacle", "--resume", "--out", str(small_copy), match="experiment")
+    _assert_refused(capsys, small_copy, "run", *SMALL_ARGS, "--snapshots", "files", "--resume", "--out",
+                    str(small_copy), match="made with --snapshots replay, not files")
     assert dataset_files(small_copy) == before
     # a non-empty folder that is not a dataset is never overwritten
     other = tmp_path / "notes"
@@ -282,7 +304,7 @@ def test_occupied_out_and_mismatched_resume(small_copy, tmp_path, capsys):
 def test_goal_change_phases_and_two_goal_probe(tmp_path):
     out = tmp_path / "gc"
     assert run_cli("run", "goal-change", "--runs", "1", "--trials", "1", "--max-steps", "12", "--workers", "1",
-                   "--quiet", "--out", str(out)) == 0
+                   "--snapshots", "files", "--quiet", "--out", str(out)) == 0
     ds = Dataset(out)
     trials = ds.trials()
     assert trials["phase"].tolist() == ["learn"] + ["goal2"] * 5 + ["goal1"] * 3
@@ -305,6 +327,11 @@ def test_goal_change_phases_and_two_goal_probe(tmp_path):
     assert set(ds.steps(trials=[3], columns=["step"])["step"]) <= set(range(12))
     assert len(ds.steps(trials=[3], columns=["step"])) == int(trials.loc[trials.trial == 3, "steps"].iloc[0])
     assert run_cli("validate", str(out)) == 0
+    # one learner across the three phases: replaying the recorded steps gives every stored snapshot
+    steps_table = pq.read_table(out / "steps" / "run-000.parquet")
+    replayed = replayed_snapshots(ds.manifest, 0, steps_table, pq.read_table(out / "trials.parquet"), range(1, 10),
+                                  where=str(out))
+    assert replayed == {t: ds.snapshot_path(0, t).read_bytes() for t in range(1, 10)}
 
 
 def test_missing_ray_names_the_install_command(tmp_path, capsys, monkeypatch):
@@ -377,6 +404,8 @@ def test_learner_preset_is_written_into_the_dataset_and_guards_resume(tmp_path, 
     # defer_new_exemplars: the first trial is the reflexes' own
     assert (steps.loc[steps["trial"] == 1, "source"] == "reflex").all()
     assert "continued" in set(steps["opportunity"])  # td_mode 'module'
+    # the 'ours' learner replays from the recorded steps too (validate compares every snapshot)
+    assert run_cli("validate", str(out)) == 0
     # resuming with other learner settings is refused, naming the difference
     capsys.readouterr()
     assert run_cli("run", *SMALL_ARGS, "--out", str(out), "--resume") == 2
