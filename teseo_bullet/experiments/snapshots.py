@@ -224,6 +224,7 @@ def replayed_snapshots(manifest: dict[str, Any], run: int, steps: pa.Table, tria
             data = snapshot_bytes(learner, Path(tmp))
             if sha256_bytes(data) != expected[trial]:
                 raise DatasetError(f"{here}, trial {trial}: the learner replayed from the recorded steps differs from "
-                                   "the snapshot the manifest records (sha256); the steps or trials file was altered")
+                                   "the snapshot the manifest records (sha256): the steps or trials were altered, or "
+                                   "this teseo_bullet's learner is not the one that made the dataset")
             out[trial] = data
     return out
