@@ -94,7 +94,7 @@ def main(args: argparse.Namespace) -> int:
     trials = Dataset(out).trials()
     n_steps = int(trials["steps"].sum())
     n_bytes = sum(e["bytes"] for r in manifest["runs"] for e in r["files"].values()) + sum(
-        e["bytes"] for e in manifest["files"].values())
+        e["bytes"] for e in manifest["files"].values()) + (out / "manifest.json").stat().st_size
     steps_bytes = sum(e["bytes"] for r in manifest["runs"] for p, e in r["files"].items() if p.startswith("steps/"))
     reached = int(trials["reached"].sum())
     per = max(1, n_steps)
