@@ -6,6 +6,7 @@ package versions, so two datasets made by the same command differ only in ``timi
 
 from __future__ import annotations
 
+import hashlib
 import json
 import platform
 from importlib import metadata
@@ -35,14 +36,32 @@ TRIALS_PATH = "trials.parquet"
 PROBE_PATH = "probe.parquet"
 
 
+LEARNER_CODE_KEY = "teseo_bullet.learner code"
+_LEARNER_SOURCES = ("config.py", "controller.py", "records.py")
+
+
+def learner_code_sha256() -> str:
+    """sha256 of the learner's source (the files a replay runs): the project's version number
+    does not change with every commit, and a snapshot replays only with the code that made it."""
+    import teseo_bullet.learner
+
+    folder = Path(teseo_bullet.learner.__file__).parent
+    digest = hashlib.sha256()
+    for name in _LEARNER_SOURCES:
+        digest.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
 def package_versions() -> dict[str, str]:
-    """Versions of Python and the packages that shape the data (read without importing them)."""
+    """Versions of Python and the packages that shape the data (read without importing them),
+    and the sha256 of the learner's code (``LEARNER_CODE_KEY``)."""
     out = {"python": platform.python_version()}
     for dist in ("teseo-bullet", "numpy", "pyarrow", "pybullet", "pandas", "gymnasium"):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             out[dist] = "not installed"
+    out[LEARNER_CODE_KEY] = learner_code_sha256()
     return out
 
 

@@ -24,6 +24,7 @@ import numpy as np
 import pyarrow as pa
 
 from teseo_bullet.errors import ConfigError, DatasetError
+from teseo_bullet.experiments.manifest import LEARNER_CODE_KEY, learner_code_sha256
 from teseo_bullet.experiments.schema import FINAL_SITUATION_COLUMNS, SITUATION_COLUMNS
 from teseo_bullet.experiments.writer import sha256_bytes
 
@@ -197,6 +198,19 @@ def replay(config: LearnerConfig, rng: np.random.Generator, steps: pa.Table, tri
         yield trial, learner
 
 
+def _mismatch_cause(manifest: dict[str, Any]) -> str:
+    made_by = manifest.get("versions", {}).get(LEARNER_CODE_KEY)
+    here = learner_code_sha256()
+    if made_by is None:
+        return ("the steps or trials were altered, or this teseo_bullet's learner is not the one that made the "
+                "dataset (the manifest does not record which)")
+    if made_by != here:
+        return (f"the dataset was made by another version of the learner (code sha256 {made_by[:12]}…, this "
+                f"install's {here[:12]}…); its snapshots replay only with that version, its steps and trials "
+                "are unaffected")
+    return "the steps or trials were altered after the dataset was written"
+
+
 def replayed_snapshots(manifest: dict[str, Any], run: int, steps: pa.Table, trials: pa.Table,
                        wanted: Collection[int], *, where: str) -> dict[int, bytes]:
     """The snapshots after the ``wanted`` trials of ``run``, recomputed and checked against the manifest.
@@ -224,7 +238,6 @@ def replayed_snapshots(manifest: dict[str, Any], run: int, steps: pa.Table, tria
             data = snapshot_bytes(learner, Path(tmp))
             if sha256_bytes(data) != expected[trial]:
                 raise DatasetError(f"{here}, trial {trial}: the learner replayed from the recorded steps differs from "
-                                   "the snapshot the manifest records (sha256): the steps or trials were altered, or "
-                                   "this teseo_bullet's learner is not the one that made the dataset")
+                                   f"the snapshot the manifest records (sha256): {_mismatch_cause(manifest)}")
             out[trial] = data
     return out

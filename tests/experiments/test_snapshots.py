@@ -200,3 +200,19 @@ def test_controller_command_on_a_missing_dataset(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "no manifest" in err[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_replay_mismatch_says_whether_the_learner_code_differs(small_copy, capsys):
+    from teseo_bullet.experiments.manifest import LEARNER_CODE_KEY, learner_code_sha256
+
+    m = json.loads((small_copy / "manifest.json").read_text())
+    assert m["versions"][LEARNER_CODE_KEY] == learner_code_sha256()
+    run, trial = 1, SMALL_TRIALS
+    _edit_steps(small_copy, run, "reward", _consuming_row(small_copy, run, trial, "reward"), -0.125)
+    with pytest.raises(DatasetError, match="altered after the dataset was written"):
+        Dataset(small_copy).controller(run, trial)
+    m = json.loads((small_copy / "manifest.json").read_text())
+    m["versions"][LEARNER_CODE_KEY] = "0" * 64
+    (small_copy / "manifest.json").write_text(json.dumps(m, indent=1))
+    with pytest.raises(DatasetError, match=r"another version of the learner \(code sha256 000000000000…"):
+        Dataset(small_copy).controller(run, trial)
