@@ -101,9 +101,10 @@ class LearnerConfig:
     """When a trial reaches the goal with a total reinforcement of at least settle_factor · b̂₀
     (b̂₀: the no-module estimate of the trial's first situation, the return of a clear straight
     run), every module on its path *settles* (ours; 0 = never, the chapter read literally). A
-    settled module keeps its prototype, its width and its exemplars: no k_exp switch (c_j is
-    reset to 0 and stays), no exemplar tuning, no d, c or pa change on reward or penalty, and
-    the goal replay leaves its pa; only b_j keeps learning (eq. 6.5). Its first 'rather badly'
+    settled module keeps its prototype and its width, and its exemplars stay where they are
+    (growth may still add new ones): no k_exp switch (c_j is reset to 0 and stays), no
+    exemplar tuning, no d, c or pa change on reward or penalty, and the goal replay leaves
+    its pa; only b_j keeps learning (eq. 6.5). Its first 'rather badly'
     step unsettles it instead of leaving an exemplar of no module; the next one acts as §6.3
     says. A route that reaches the goal well is thus kept as it is, while a blocked one is
     still abandoned. Without it, a route found by the k_exp switch was lost again within a
