@@ -162,5 +162,7 @@ def validate_dataset(path: str | Path) -> Summary:
             raise CorruptDataset(str(exc)) from None
         n_snapshots += n_trials
         n_steps += steps.num_rows
-    return Summary(runs=len(runs), trials=len(runs) * n_trials, steps=n_steps, files=n_files, bytes=n_bytes,
+    # the manifest counts too: "bytes/step" is the whole dataset's, as `run` prints it
+    n_bytes += (root / "manifest.json").stat().st_size
+    return Summary(runs=len(runs), trials=len(runs) * n_trials, steps=n_steps, files=n_files + 1, bytes=n_bytes,
                    snapshots=n_snapshots)
