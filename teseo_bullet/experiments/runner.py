@@ -458,19 +458,23 @@ def execute_plan(tree: TeseoConfig, plan: Plan, *, workers: int | None = None, b
 
 
 def table1(trials: Any, learn_trials: int) -> dict[str, tuple[float, float]]:
-    """Mean and (sample) std over runs of the last "learn" trial, Table 1's quantities."""
+    """Mean and population std over runs of the last "learn" trial, Table 1's quantities.
+
+    Population (ddof = 0), as the chapter's Table 1 and ``teseo-bullet report`` compute it
+    (``teseo_bullet.analysis.transforms``: only that reproduces the paper's printed decimals).
+    """
     last = trials[(trials["phase"] == "learn") & (trials["trial"] == learn_trials)]
     out = {}
     for col in PAPER_TABLE1:
         v = last[col].to_numpy(dtype=float)
-        out[col] = (float(v.mean()) if len(v) else math.nan, float(v.std(ddof=1)) if len(v) > 1 else 0.0)
+        out[col] = (float(v.mean()) if len(v) else math.nan, float(v.std(ddof=0)) if len(v) else 0.0)
     return out
 
 
 def format_table1(ours: dict[str, tuple[float, float]], runs: int, trial: int) -> str:
     labels = {"total_reinforcement": "total reinforcement", "steps": "steps",
               "n_exemplars": "exemplars", "n_modules": "modules"}
-    lines = [f"Table 1 — trial {trial}, mean (std) over {runs} runs", f"{'':22s}{'ours':>18s}{'paper':>18s}"]
+    lines = [f"Table 1 — trial {trial}, mean (population std) over {runs} runs", f"{'':22s}{'ours':>18s}{'paper':>18s}"]
     for col, (pm, ps) in PAPER_TABLE1.items():
         m, s = ours[col]
         lines.append(f"{labels[col]:22s}{f'{m:.2f} ({s:.2f})':>18s}{f'{pm:.2f} ({ps:.2f})':>18s}")
