@@ -18,7 +18,7 @@ from typing import Any
 
 import pandas as pd
 
-from teseo_bullet.analysis import figures
+from teseo_bullet.analysis import figures, transforms
 from teseo_bullet.analysis.load import experiment_name, has_probe, open_dataset, snapshot_trials
 
 DPI = 110
@@ -59,6 +59,15 @@ def table1_display(table: pd.DataFrame) -> pd.DataFrame:
         paper = "–" if math.isnan(r.paper_mean) else f"{_fmt(r.paper_mean)} ({_fmt(r.paper_std, 4)})"
         rows.append({"quantity": r.label, "ours: mean (std)": ours, "runs": str(r.n_runs), "paper: mean (std)": paper})
     return pd.DataFrame(rows, columns=["quantity", "ours: mean (std)", "runs", "paper: mean (std)"])
+
+
+def run_learning_display(learned: pd.DataFrame) -> pd.DataFrame:
+    """:func:`teseo_bullet.analysis.transforms.run_learning` as strings."""
+    rows = [{"run": str(r.run), "steps, trial 1": f"{r.steps_first:.0f}", "steps, trials 10+": f"{r.steps_late:.1f}",
+             "ratio": f"{r.ratio:.2f}", "reached": str(r.reached), "collisions after trial 5": str(r.collisions_after)}
+            for r in learned.itertuples(index=False)]
+    return pd.DataFrame(rows, columns=["run", "steps, trial 1", "steps, trials 10+", "ratio", "reached",
+                                       "collisions after trial 5"])
 
 
 def _markdown_table(df: pd.DataFrame) -> str:
@@ -153,6 +162,23 @@ def build_report(
             table1_display(table),
         )
     )
+
+    learned = transforms.run_learning(trials)
+    if len(learned):
+        n = len(learned)
+        sections.append(
+            Section(
+                "Per run: did it learn?",
+                [
+                    f"Steps of trial 1 against the mean of trials 10 on (the paper's runs go from ≈ 60 to 42.8, "
+                    f"≈ 0.7): {int((learned['ratio'] <= 0.75).sum())} of {n} run(s) at ≤ 0.75. "
+                    f"{int(learned['all_reached'].sum())} of {n} reach the goal in every trial; "
+                    f"{int(learned['collision_free_after'].sum())} of {n} have no collision after trial 5."
+                ],
+                None,
+                run_learning_display(learned),
+            )
+        )
 
     experiment = experiment_name(ds)
     title = f"teseo_bullet report: {ds.path.name} ({experiment})"

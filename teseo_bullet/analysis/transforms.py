@@ -300,3 +300,32 @@ def per_trial_summary(
 ) -> pd.DataFrame:
     """Mean and std over runs of one metric per trial: :func:`learning_curves` for one metric."""
     return learning_curves(trials, (metric,), phase=phase, ddof=ddof).drop(columns=["metric"])
+
+
+def run_learning(
+    trials: pd.DataFrame, *, late_from: int = 10, after: int = 5, phase: str | Sequence[str] | None = "learn"
+) -> pd.DataFrame:
+    """Did each run learn? One row per run of the phase's trials (numbered within the dataset).
+
+    Columns: ``run``; ``steps_first`` (steps of the first trial); ``steps_late`` (mean steps of
+    the trials numbered ≥ ``late_from``, or of the last trial when there are fewer); ``ratio``
+    (``steps_late / steps_first``; the paper's runs go from ≈ 60 to 42.8, ≈ 0.7); ``reached``
+    (trials that reached the goal) and ``all_reached``; ``collisions_after`` (collisions in the
+    trials numbered > ``after``) and ``collision_free_after``.
+    """
+    _require(trials, ("run", "trial", "steps", "reached", "collisions"), "run_learning")
+    t = select_phase(trials, phase)
+    cols = ["run", "steps_first", "steps_late", "ratio", "reached", "all_reached", "collisions_after",
+            "collision_free_after"]
+    if t.empty:
+        return pd.DataFrame(columns=cols)
+    rows = []
+    for run, g in t.sort_values(["run", "trial"]).groupby("run", sort=True):
+        first = float(g["steps"].iloc[0])
+        late_start = min(late_from, int(g["trial"].max()))
+        late = float(g.loc[g["trial"] >= late_start, "steps"].mean())
+        coll = int(g.loc[g["trial"] > after, "collisions"].sum())
+        rows.append({"run": int(run), "steps_first": first, "steps_late": late, "ratio": late / first,
+                     "reached": int(g["reached"].sum()), "all_reached": bool(g["reached"].all()),
+                     "collisions_after": coll, "collision_free_after": coll == 0})
+    return pd.DataFrame(rows, columns=cols)

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from teseo_bullet.analysis import transforms as T
+from teseo_bullet.analysis.load import open_dataset
 from teseo_bullet.analysis.report import build_report
 from .synthetic import GOAL_CHANGE_PHASES, OBSTACLE_PHASES, write_synthetic_dataset
 
@@ -40,10 +42,14 @@ def test_report_builds_every_figure_and_table1(paper_dataset, tmp_path):
     assert report.notes == []
     md = report.markdown.read_text(encoding="utf-8")
     assert "| Total reinforcement | " in md and "-6.52 (0.2108)" in md and "Path efficiency" in md
+    learned = T.run_learning(open_dataset(paper_dataset).trials())
+    assert "## Per run: did it learn?" in md and len(learned) == 2
+    assert f"{int((learned['ratio'] <= 0.75).sum())} of 2 run(s) at ≤ 0.75" in md
+    first = learned.iloc[0]
+    assert f"| {int(first.run)} | {first.steps_first:.0f} | {first.steps_late:.1f} | {first.ratio:.2f} |" in md
     table = report.table1.set_index("metric")
     assert table.loc["steps", "n_runs"] == 2
     # path efficiency: each run's last path over the office's shortest path, averaged over runs
-    from teseo_bullet.analysis.load import open_dataset
     from teseo_bullet.planning import shortest_path
 
     ds = open_dataset(paper_dataset)

@@ -222,3 +222,22 @@ def test_path_efficiency_uses_the_known_shortest_path_within_one_cell(cell):
     # a goal the disc cannot reach gives nan, not an exception
     blocked = T.shortest_path_length(world, (1.0, 1.0), (4.95, 1.0), robot_radius=0.23, cell=cell)
     assert math.isnan(blocked)
+
+
+def test_run_learning_on_hand_made_trials():
+    steps = {0: [80, 70, 60, 50, 40, 48], 1: [60, 61, 62, 63, 64, 65]}
+    coll = {0: [2, 0, 0, 1, 0, 0], 1: [0, 0, 0, 0, 0, 3]}
+    reached = {0: [True] * 6, 1: [True, False, True, True, True, True]}
+    rows = [{"run": r, "trial": k + 1, "phase": "learn", "steps": steps[r][k], "reached": reached[r][k],
+             "collisions": coll[r][k]} for r in (1, 0) for k in range(6)]
+    rows.append({"run": 0, "trial": 7, "phase": "obstacle", "steps": 300, "reached": False, "collisions": 9})
+    out = T.run_learning(pd.DataFrame(rows), late_from=5, after=3).set_index("run")
+    assert out.index.tolist() == [0, 1]
+    assert out.loc[0, "steps_first"] == 80 and out.loc[0, "steps_late"] == pytest.approx(44.0)   # (40 + 48) / 2
+    assert out.loc[0, "ratio"] == pytest.approx(0.55) and out.loc[1, "ratio"] == pytest.approx(64.5 / 60)
+    assert out["reached"].tolist() == [6, 5] and out["all_reached"].tolist() == [True, False]
+    assert out["collisions_after"].tolist() == [1, 3]          # trials 4–6 only (the obstacle phase excluded)
+    assert out["collision_free_after"].tolist() == [False, False]
+    # fewer trials than late_from: the last trial stands for the late ones
+    few = T.run_learning(pd.DataFrame(rows), late_from=10).set_index("run")
+    assert few.loc[0, "steps_late"] == 48 and few.loc[1, "steps_late"] == 65
