@@ -48,10 +48,9 @@ from teseo_bullet.experiments.manifest import (
 )
 from teseo_bullet.experiments.recorder import Recorder
 from teseo_bullet.experiments.schema import FINAL_SITUATION_COLUMNS, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
-from teseo_bullet.experiments.snapshots import (  # normalise_zip: still importable from here
+from teseo_bullet.experiments.snapshots import (
     DEFAULT_SNAPSHOT_MODE,
     SNAPSHOT_MODES,
-    normalise_zip,  # noqa: F401
     snapshot_bytes,
     snapshot_entries,
 )

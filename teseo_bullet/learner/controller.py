@@ -603,7 +603,7 @@ class Controller:
         if kappa <= 0.0 or self._trial_b_hat is None or not self._path_module:
             return
         total = 0.0
-        for z in self._path_z:
+        for z in self._path_z:   # left to right, as sum() did before Python 3.12's compensated sum
             total += z
         if total >= kappa * self._trial_b_hat:
             mods = np.unique(np.asarray(self._path_module, dtype=np.int64))

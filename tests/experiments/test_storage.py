@@ -12,8 +12,9 @@ import pytest
 from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.experiments.config import experiment_config, total_trials
 from teseo_bullet.experiments.recorder import Recorder
-from teseo_bullet.experiments.runner import _first_difference, normalise_zip, trial_row_groups
+from teseo_bullet.experiments.runner import _first_difference, trial_row_groups
 from teseo_bullet.experiments.schema import SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
+from teseo_bullet.experiments.snapshots import normalise_zip
 from teseo_bullet.experiments.writer import (
     TMP_PREFIX,
     atomic_write,
