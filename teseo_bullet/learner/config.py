@@ -91,6 +91,15 @@ class LearnerConfig:
     with δ = Σz + b_i − b_j, when another module (or the reflexes) takes over or when a step
     alone costs less than k_z (a collision or an emergency stop ends it at once); the goal replay
     groups the path the same way. See docs/learner.md, "TD transitions"."""
+    bridge_reflexes: bool = False
+    """What ends the TD transition of a network decision whose next situation no module wins
+    (ours; False = the chapter read literally: δ = z + b̂ at once, with b̂ the caller's
+    no-module estimate). True: the transition runs on through the reflex steps that follow,
+    their z added to it, until a module wins again; δ = Σz + b_i − b_j then (b_i = 0 if the goal
+    ends the trial first; a cut trial drops it). b̂ is the return of a clear straight run, so
+    read literally a move into unknown ground always looks good, however long the reflexes
+    then take to bring the robot back: a module and the reflexes can hand the robot to each
+    other forever, each of the module's steps rewarded (docs/learner.md, "Bridged transitions")."""
     replay_beta: float | None = None
     """Critic rate of the goal replay (§6.4) (ours; None = eq. 6.5's asymmetric β, the chapter
     read literally). With β = 0.75 up and 0.075 down, a replay barely lowers an optimistic b:
@@ -111,6 +120,14 @@ class LearnerConfig:
     few trials: the switch kept firing along it, tuning moved the winners' boundaries, and one
     noisy step left an exemplar that handed control to the reflexes (docs/learner.md,
     "Settled routes")."""
+    settle_anchor: float = 0.0
+    """When a trial settles its route (settle_factor), each of its network steps whose winner
+    was active below settle_anchor at the step's situation (its most active exemplar there)
+    gets a new exemplar of that module at that situation (ours; 0 = never). A step at the edge
+    of its winner's field is where the route is easiest to take away: the exemplar that growth
+    leaves at the next, unclassified, situation (as wide as its module) is nearer to it than the
+    winner's own exemplar, so from the next trial on it wins there too and turns the robot
+    early. Anchored, the route's winners keep their places (docs/learner.md, "Anchored routes")."""
     defer_new_exemplars: bool = False
     """Whether an exemplar that growth put into a module during the current trial waits for the
     trial's end before it can win (ours; False = the chapter read literally). The 40-vector
@@ -152,7 +169,8 @@ class LearnerConfig:
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
         if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
             raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
-        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars"):
+        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars",
+                     "bridge_reflexes"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
         if self.activation not in ACTIVATIONS:
@@ -164,6 +182,9 @@ class LearnerConfig:
             rate("replay_beta")
         if self.td_mode not in TD_MODES:
             raise ConfigError(f"learner config: td_mode must be one of {TD_MODES}, got {self.td_mode!r}")
+        if not (isinstance(self.settle_anchor, (int, float)) and not isinstance(self.settle_anchor, bool)
+                and 0.0 <= self.settle_anchor <= 1.0):
+            raise ConfigError(f"learner config: settle_anchor must be a number in [0, 1], got {self.settle_anchor!r}")
         if not (isinstance(self.settle_factor, (int, float)) and not isinstance(self.settle_factor, bool)
                 and math.isfinite(self.settle_factor) and self.settle_factor >= 0):
             raise ConfigError(f"learner config: settle_factor must be a finite number ≥ 0, got {self.settle_factor!r}")
@@ -222,11 +243,14 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # (measured in docs/learner.md, "A learner that learns the office"). It departs from the
     # paper in k_d (0.8 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
     # (σ = 0: the k_exp switch to the best-valued active module is the only exploration), and
-    # a route that reaches the goal within 3 b̂₀ settles (docs/learner.md, "Settled routes").
+    # a route that reaches the goal within 3 b̂₀ settles and is anchored (docs/learner.md,
+    # "Settled routes", "Anchored routes"), and a network step that hands the robot to the
+    # reflexes is judged when they hand it back (docs/learner.md, "Bridged transitions").
     "ours": {
         "k_d": 0.8, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
+        "settle_anchor": 0.6, "bridge_reflexes": True,
     },
 }
 

@@ -94,6 +94,9 @@ class Controller:
         self._path_z: list[float] = []
         self._pending: _Pending | None = None
         self._carry_z = 0.0  # td_mode 'module': z accumulated while the same module continues
+        self._bridge: _Pending | None = None  # bridge_reflexes: a network transition awaiting its end
+        self._bridge_z = 0.0                  # z accumulated by it, through the reflex steps
+        self._path_anchor: list[tuple[np.ndarray, int]] = []  # settle_anchor: weakly won steps
         self._trial_first_e = 0  # exemplars from this index on were made in the current trial
         # learn() classifies x_next; decide() is then called with the same situation. With few
         # exemplars (the direct path of _near) the distances are kept and only the rows that
@@ -521,13 +524,42 @@ class Controller:
             return self._close_step(p, z, z, "continued")
         z_total = z + self._carry_z
         self._carry_z = 0.0
+        if self._bridge is not None:
+            # A network transition waiting through reflex steps: they cost it too; it ends
+            # when a module wins the next situation (or this step is itself the network's).
+            if p.kind == "network":
+                self._close_bridge(float(self._b[j]), None)
+            else:
+                self._bridge_z += z_total
+                if i >= 0:
+                    self._close_bridge(b_next, x_next)
+        if p.kind == "network" and i < 0 and cfg.bridge_reflexes:
+            # The next situation is the reflexes': judge j once they hand back to a module.
+            self._bridge, self._bridge_z = p, z_total
+            return self._close_step(p, z, math.nan, "bridged")
         delta = z_total + b_next - float(self._b[j])   # eq. 6.5's bracket
         beta = cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty
         if p.kind == "reflex":
             # §6.1: the module growth put the situation into is j(t); only its b learns.
             self._b[j] += beta * delta                                                  # eq. 6.5
             opportunity = "unexperienced"
-        elif self._settled[j]:
+        else:
+            opportunity = self._judge(p, delta, x_next)
+        return self._close_step(p, z, delta, opportunity)
+
+    def _close_bridge(self, b_next: float, x_next: np.ndarray | None) -> None:
+        """bridge_reflexes: judge the waiting network transition with δ = Σz + b_next − b_j."""
+        q, self._bridge = self._bridge, None
+        delta = self._bridge_z + b_next - float(self._b[q.module])
+        self._bridge_z = 0.0
+        self._judge(q, delta, x_next)
+
+    def _judge(self, p: _Pending, delta: float, x_next: np.ndarray | None) -> str:
+        """§6.2 / §6.3 for a network decision p with TD error δ; returns the opportunity."""
+        cfg = self._config
+        j = p.module
+        beta = cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty
+        if self._settled[j]:
             # A settled module keeps its route; only its value follows the returns.
             if delta >= cfg.k_z:
                 opportunity = "within"
@@ -543,7 +575,10 @@ class Controller:
             v += cfg.eta * a[:, None] * (p.x - v)                                       # eq. 6.6
             self._centres[members] = v
             self._sqnorm[members] = np.add.reduce(v * v, axis=1)
-            self._refresh_distances(x_next, members, v)
+            if x_next is None:
+                self._dist_key = None
+            else:
+                self._refresh_distances(x_next, members, v)
             if p.sigma > 0.0:
                 # eq. 6.8 in units of angle_unit_deg, converted back to degrees for w.
                 alpha = cfg.alpha_reward if delta > 0.0 else cfg.alpha_penalty
@@ -572,11 +607,14 @@ class Controller:
                 self._b[j] += beta * delta                                              # eq. 6.5 (§5.1)
             self._decrease_d(j)
             self._add_exemplar(p.x, -1, cfg.u_radius)
-        return self._close_step(p, z, delta, opportunity)
+        return opportunity
 
     def _close_step(self, p: _Pending, z: float, delta: float, opportunity: str) -> Learning:
         """Record the step on the replay path, clear the pending decision, report it."""
         j = p.module
+        if (self._config.settle_anchor > 0.0 and p.kind == "network" and p.act.size
+                and float(p.act.max()) < self._config.settle_anchor):
+            self._path_anchor.append((p.x, j))
         self._path_module.append(j)
         self._path_action.append(p.action_deg)
         self._path_z.append(z)
@@ -586,10 +624,16 @@ class Controller:
     # ------------------------------------------------------------------ end of trial
     def end_trial(self, reached: bool) -> None:
         """Close a trial: on reaching the goal replay the path in reverse (§6.4); clear it."""
+        if self._bridge is not None:
+            # The goal ends the task (b = 0 beyond it); a cut trial judges nothing past its end.
+            if reached:
+                self._close_bridge(0.0, None)
+            self._bridge, self._bridge_z = None, 0.0
         if reached:
             self._replay()
             self._settle_path()
         self._trial_b_hat = None
+        self._path_anchor = []
         self._path_module.clear()
         self._path_action.clear()
         self._path_z.clear()
@@ -606,6 +650,8 @@ class Controller:
         for z in self._path_z:   # left to right, as sum() did before Python 3.12's compensated sum
             total += z
         if total >= kappa * self._trial_b_hat:
+            for x, j in self._path_anchor:
+                self._add_exemplar(x, j, float(self._d[j]))
             mods = np.unique(np.asarray(self._path_module, dtype=np.int64))
             self._settled[mods] = True
             self._c[mods] = 0
@@ -774,7 +820,7 @@ class Controller:
         its learning step; a JSON string holds the config, the generator's state and scalars.
         """
         path = Path(path)
-        p = self._pending
+        p, q = self._pending, self._bridge
         meta = {
             "format": SNAPSHOT_FORMAT,
             "version": SNAPSHOT_VERSION,
@@ -785,6 +831,8 @@ class Controller:
             "trial_first_exemplar": self._trial_first_e,
             "pending": None if p is None else {"kind": p.kind, "module": p.module, "action_deg": p.action_deg,
                                                "l": p.l, "mu": p.mu, "sigma": p.sigma},
+            "bridge": None if q is None else {"kind": q.kind, "module": q.module, "action_deg": q.action_deg,
+                                              "l": q.l, "mu": q.mu, "sigma": q.sigma, "z": self._bridge_z},
         }
         n_e, n_m = self._n_e, self._n_m
         arrays = {
@@ -799,6 +847,11 @@ class Controller:
             "pending_x": np.zeros(0) if p is None else p.x,
             "pending_members": np.zeros(0, dtype=np.int64) if p is None else p.members,
             "pending_act": np.zeros(0) if p is None else p.act,
+            "bridge_x": np.zeros(0) if q is None else q.x,
+            "bridge_members": np.zeros(0, dtype=np.int64) if q is None else q.members,
+            "bridge_act": np.zeros(0) if q is None else q.act,
+            "anchor_x": np.array([x for x, _ in self._path_anchor], dtype=np.float64).reshape(-1, self._config.n_inputs),
+            "anchor_module": np.array([j for _, j in self._path_anchor], dtype=np.int64),
         }
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
@@ -866,12 +919,30 @@ class Controller:
         ctl._trial_first_e = int(meta.get("trial_first_exemplar", 0))
         pend = meta.get("pending")
         if pend is not None:
-            ctl._pending = _Pending(str(pend["kind"]), int(pend["module"]), float(pend["action_deg"]),
-                                    np.asarray(arrays["pending_x"], dtype=np.float64).copy(),
-                                    np.asarray(arrays["pending_members"], dtype=np.int64).copy(),
-                                    np.asarray(arrays["pending_act"], dtype=np.float64).copy(),
-                                    float(pend["l"]), float(pend["mu"]), float(pend["sigma"]))
+            ctl._pending = _pending_from(pend, arrays, "pending")
+        # Absent in snapshots written before bridge_reflexes and settle_anchor: none waiting.
+        bridge = meta.get("bridge")
+        if bridge is not None:
+            if not all(f"bridge_{k}" in arrays for k in ("x", "members", "act")):
+                raise DatasetError(f"learner snapshot {path}: a waiting transition without its arrays")
+            ctl._bridge, ctl._bridge_z = _pending_from(bridge, arrays, "bridge"), float(bridge["z"])
+        if "anchor_x" in arrays and "anchor_module" in arrays:
+            ax = np.asarray(arrays["anchor_x"], dtype=np.float64)
+            am = np.asarray(arrays["anchor_module"], dtype=np.int64)
+            if ax.shape != (am.shape[0], config.n_inputs):
+                raise DatasetError(f"learner snapshot {path}: anchor_x has shape {ax.shape}, "
+                                   f"expected ({am.shape[0]}, {config.n_inputs})")
+            ctl._path_anchor = [(ax[k].copy(), int(am[k])) for k in range(am.shape[0])]
         return ctl
+
+
+def _pending_from(meta: dict[str, Any], arrays: dict[str, np.ndarray], prefix: str) -> _Pending:
+    """A decision awaiting its learning (``pending``) or its transition's end (``bridge``) from a snapshot."""
+    return _Pending(str(meta["kind"]), int(meta["module"]), float(meta["action_deg"]),
+                    np.asarray(arrays[f"{prefix}_x"], dtype=np.float64).copy(),
+                    np.asarray(arrays[f"{prefix}_members"], dtype=np.int64).copy(),
+                    np.asarray(arrays[f"{prefix}_act"], dtype=np.float64).copy(),
+                    float(meta["l"]), float(meta["mu"]), float(meta["sigma"]))
 
 
 def _jsonable(value: Any) -> Any:
