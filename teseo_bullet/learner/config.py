@@ -241,13 +241,13 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
     # Ours: what makes the learner find and keep the short route in the simulated office
     # (measured in docs/learner.md, "A learner that learns the office"). It departs from the
-    # paper in k_d (0.8 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
+    # paper in k_d (0.7 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
     # (σ = 0: the k_exp switch to the best-valued active module is the only exploration), and
     # a route that reaches the goal within 3 b̂₀ settles and is anchored (docs/learner.md,
     # "Settled routes", "Anchored routes"), and a network step that hands the robot to the
     # reflexes is judged when they hand it back (docs/learner.md, "Bridged transitions").
     "ours": {
-        "k_d": 0.8, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
+        "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True,

@@ -21,6 +21,8 @@ from teseo_bullet.experiments.dataset import Dataset, load_steps, load_trials
 from teseo_bullet.experiments.runner import compute_run, world_entries
 from teseo_bullet.experiments.schema import PROBE_SCHEMA, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
 from teseo_bullet.experiments.snapshots import replayed_snapshots
+from teseo_bullet.learner import LearnerConfig
+from teseo_bullet.learner.config import learner_preset
 
 from .conftest import (
     SMALL_ARGS,
@@ -399,7 +401,9 @@ def test_learner_preset_is_written_into_the_dataset_and_guards_resume(tmp_path, 
     assert run_cli("run", *SMALL_ARGS, "--learner", "ours", "--out", str(out)) == 0
     manifest = Dataset(out).manifest
     learner = manifest["config"]["learner"]
-    assert (learner["k_d"], learner["k_exp"], learner["td_mode"], learner["replay_beta"]) == (0.8, 5, "module", 1.0)
+    # every setting of the preset is in the manifest, the rest at the paper's defaults
+    assert LearnerConfig.from_dict(learner) == learner_preset("ours")
+    assert (learner["k_exp"], learner["td_mode"], learner["replay_beta"], learner["bridge_reflexes"]) == (5, "module", 1.0, True)
     steps = Dataset(out).steps(columns=["trial", "source", "opportunity"])
     # defer_new_exemplars: the first trial is the reflexes' own
     assert (steps.loc[steps["trial"] == 1, "source"] == "reflex").all()
