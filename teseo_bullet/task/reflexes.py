@@ -318,11 +318,16 @@ class Reflexes:
         if mem.tracking:
             mem.nearest_m = min(mem.nearest_m, d)
             earlier = np.asarray(mem.path[: max(0, len(mem.path) - cfg.loop_min_steps)]).reshape(-1, 2)
-            if not mem.looped and np.any(np.hypot(earlier[:, 0] - here[0], earlier[:, 1] - here[1]) < cfg.loop_radius_m):
+            back = np.flatnonzero(np.hypot(earlier[:, 0] - here[0], earlier[:, 1] - here[1]) < cfg.loop_radius_m)
+            if not mem.looped and back.size:
                 # Gone round a closed boundary without getting closer than the hit point:
-                # leave where this boundary comes nearest the goal (Bug1).
+                # leave where this boundary comes nearest the goal (Bug1). The loop is the
+                # path since the position it came back to; positions are goal-centred, so
+                # their norms are goal distances. (Nearer points held before the loop, e.g.
+                # before the learner carried the robot away, are not on this boundary.)
                 mem.looped = True
-                mem.start_distance_m = mem.nearest_m + 2.0 * cfg.leave_margin_m
+                loop = np.asarray(mem.path[int(back[0]):] + [here])
+                mem.start_distance_m = float(np.hypot(loop[:, 0], loop[:, 1]).min()) + 2.0 * cfg.leave_margin_m
             mem.path.append(here)
         # Bug leave rule: closer to the goal than at the hit point, and the goal direction free.
         # Closer but blocked is a new hit point (ours): tracking restarts there, choosing its

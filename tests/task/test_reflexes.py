@@ -165,14 +165,17 @@ def test_a_stopped_move_blocks_its_direction_next_time():
 def test_going_round_an_island_leaves_at_its_nearest_point():
     # The dead-reckoned position (4.75, 0) after moving 0.25 m at the goal from (5, 0) is where
     # the robot was more than loop_min_steps decisions ago: a loop. The leave distance becomes
-    # the nearest goal distance on it plus twice the leave margin, 4.0 + 0.1.
+    # the nearest goal distance on that loop (positions are goal-centred: (0, 4.2) is 4.2 m
+    # away) plus twice the leave margin, 4.2 + 0.1. The point 3 m from the goal, held before
+    # the loop (where the learner, say, had taken the robot), is not on it and does not count,
+    # though it is the nearest of the whole tracking (nearest_m).
     r = Reflexes()
     r.propose(vector(), 5.0)
-    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, nearest_m=4.0,
-                              path=[(4.75, 0.0)] + [(9.0, 9.0)] * 12)
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, nearest_m=3.0,
+                              path=[(3.0, 0.0), (4.75, 0.0)] + [(0.0, 4.2)] + [(9.0, 9.0)] * 11)
     r.propose(vector(ir={12: 0.3}), 4.75)
     assert r.memory.looped and r.memory.tracking
-    assert r.memory.start_distance_m == pytest.approx(4.1)
+    assert r.memory.start_distance_m == pytest.approx(4.3)
 
 
 def test_heading_estimate_follows_the_goal_bearing():
