@@ -128,6 +128,14 @@ class LearnerConfig:
     leaves at the next, unclassified, situation (as wide as its module) is nearer to it than the
     winner's own exemplar, so from the next trial on it wins there too and turns the robot
     early. Anchored, the route's winners keep their places (docs/learner.md, "Anchored routes")."""
+    reflexes_after: int = 0
+    """From the reflexes_after-th decision of a trial on, the reflexes act at every step, whatever
+    the network knows (ours; 0 = never, the chapter read literally). Each such step is learned
+    as an unexperienced one (§6.1: growth makes its situation a new exemplar of the reflexes'
+    action; opportunity 'takeover'). The network can go round in circles — with σ = 0 nothing
+    breaks a cycle, and the undiscounted b's along it only sink — while the reflexes cannot be
+    trapped (SPEC §6): a trial the network has not finished in that many steps is finished by
+    them, and the next trial starts from their way out (docs/learner.md, "Reflex takeover")."""
     defer_new_exemplars: bool = False
     """Whether an exemplar that growth put into a module during the current trial waits for the
     trial's end before it can win (ours; False = the chapter read literally). The 40-vector
@@ -167,6 +175,8 @@ class LearnerConfig:
         if not (isinstance(self.sigma_per_c_deg, (int, float)) and math.isfinite(self.sigma_per_c_deg)
                 and self.sigma_per_c_deg >= 0):
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
+        if isinstance(self.reflexes_after, bool) or not isinstance(self.reflexes_after, int) or self.reflexes_after < 0:
+            raise ConfigError(f"learner config: reflexes_after must be an integer ≥ 0, got {self.reflexes_after!r}")
         if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
             raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
         for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars",
@@ -245,12 +255,13 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # (σ = 0: the k_exp switch to the best-valued active module is the only exploration), and
     # a route that reaches the goal within 3 b̂₀ settles and is anchored (docs/learner.md,
     # "Settled routes", "Anchored routes"), and a network step that hands the robot to the
-    # reflexes is judged when they hand it back (docs/learner.md, "Bridged transitions").
+    # reflexes is judged when they hand it back (docs/learner.md, "Bridged transitions"); a
+    # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover").
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
-        "settle_anchor": 0.6, "bridge_reflexes": True,
+        "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100,
     },
 }
 

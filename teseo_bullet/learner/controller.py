@@ -52,7 +52,7 @@ def _wrap_deg_array(angle: np.ndarray) -> np.ndarray:
 class _Pending:
     """The decision awaiting its learning step."""
 
-    kind: str            # "reflex" | "network"
+    kind: str            # "reflex" | "network" | "takeover" (a reflex step forced by reflexes_after)
     module: int          # j(t)
     action_deg: float    # α(t)
     x: np.ndarray        # the situation of the decision
@@ -404,6 +404,10 @@ class Controller:
         extra = cfg.k_d if cfg.growth_overlap == "spheres" else 0.0
         cand, dist, act, pos, winner = self._classify(x, extra, cached=True)
         j = int(self._ex_module[winner]) if winner >= 0 else -1
+        if 0 < cfg.reflexes_after <= len(self._path_module):
+            # A trial this long is going round in circles: the reflexes finish it, and each
+            # situation they meet becomes a new exemplar of their action (§6.1).
+            return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cand, dist, -1, kind="takeover")
         if j < 0:
             return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cand, dist, winner)
 
@@ -435,7 +439,7 @@ class Controller:
                         module=j, source="network", reflex=None, b_value=float(self._b[j]))
 
     def _reflex_step(self, x: np.ndarray, reflex_action_deg: float, reflex: str | None, b_estimate: float,
-                     cand: np.ndarray, dist: np.ndarray, winner: int) -> Decision:
+                     cand: np.ndarray, dist: np.ndarray, winner: int, kind: str = "reflex") -> Decision:
         """§6.1 / §5.2: the reflex acts and growth puts the situation into a module."""
         cfg = self._config
         reflex_action_deg = float(reflex_action_deg)
@@ -458,7 +462,7 @@ class Controller:
         else:
             self._add_exemplar(new_v, m, float(self._d[m]))
         action = wrap_deg(reflex_action_deg)
-        self._pending = _Pending("reflex", m, action, x.copy(), np.empty(0, dtype=np.int64), np.empty(0),
+        self._pending = _Pending(kind, m, action, x.copy(), np.empty(0, dtype=np.int64), np.empty(0),
                                  math.nan, math.nan, math.nan)
         return Decision(action_deg=action, prototype_deg=wrap_deg(pa_idx * cfg.direction_step_deg),
                         exploration_deg=0.0, mu=math.nan, sigma=math.nan, l=math.nan, module=-1,
@@ -539,10 +543,10 @@ class Controller:
             return self._close_step(p, z, math.nan, "bridged")
         delta = z_total + b_next - float(self._b[j])   # eq. 6.5's bracket
         beta = cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty
-        if p.kind == "reflex":
+        if p.kind != "network":
             # §6.1: the module growth put the situation into is j(t); only its b learns.
             self._b[j] += beta * delta                                                  # eq. 6.5
-            opportunity = "unexperienced"
+            opportunity = "unexperienced" if p.kind == "reflex" else "takeover"
         else:
             opportunity = self._judge(p, delta, x_next)
         return self._close_step(p, z, delta, opportunity)

@@ -45,9 +45,10 @@ class Learning:
     """δ = z(t+1) + b_i(t) − b_j(t) (eq. 6.5's bracket)."""
     opportunity: str
     """'unexperienced' (§6.1), 'within' (§6.2), 'badly' (§6.3), 'stuck' (the ``stuck_c`` option),
-    'continued' (``td_mode='module'``: the same module continues, nothing was judged) or 'bridged'
+    'continued' (``td_mode='module'``: the same module continues, nothing was judged), 'bridged'
     (``bridge_reflexes``: no module wins the next situation; the transition is judged when one
-    does, and ``td_error`` is NaN here)."""
+    does, and ``td_error`` is NaN here) or 'takeover' (``reflexes_after``: a reflex step forced by
+    the trial's length, learned as 'unexperienced')."""
     b_value: float
     """b_j after this step's update."""
     module: int = -1

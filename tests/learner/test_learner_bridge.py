@@ -127,3 +127,29 @@ def test_save_with_a_bridge_open_or_anchors_waiting_then_continue_equals_never_s
     drive(loaded, task, total - split, log, state=state)
     assert records_equal(log, ref_log)
     assert_same(loaded, ref)
+
+
+def test_reflexes_after_hands_the_rest_of_a_long_trial_to_the_reflexes():
+    # m0 (pa 0°) wins X0. With reflexes_after = 2, decisions 0 and 1 are the network's; from
+    # decision 2 on the reflexes act although m0 still wins, and growth makes each situation
+    # a new exemplar of their action: 90° is not m0's prototype, so a new module (b = b̂ = −9).
+    ctl = _one_module(reflexes_after=2)
+    for _ in range(2):
+        d = ctl.decide(X0, 90.0, "track_boundary", -9.0)
+        assert (d.source, d.module, d.action_deg) == ("network", 0, 0.0)
+        ctl.learn(-0.1, X0, -9.0)
+    d = ctl.decide(X0, 90.0, "track_boundary", -9.0)
+    assert (d.source, d.reflex, d.action_deg, d.module) == ("reflex", "track_boundary", 90.0, -1)
+    assert ctl.n_exemplars == 2 and ctl.n_modules == 2 and float(ctl.b[1]) == -9.0
+    np.testing.assert_array_equal(ctl.centres[1], X0)
+    assert float(ctl.pa_deg[1]) == 90.0 and int(ctl.exemplar_module[1]) == 1
+    lr = ctl.learn(-0.5, FAR, -9.0)          # learned as §6.1: δ = −0.5 + (−9) − (−9) for m1
+    assert lr.opportunity == "takeover" and lr.td_error == pytest.approx(-0.5)
+    assert float(ctl.b[1]) == pytest.approx(-9.0 + 0.075 * -0.5)
+    ctl.end_trial(False)
+    # the next trial starts with the network again (m0's and m1's exemplars both sit at X0)
+    d = ctl.decide(X0, 90.0, "track_boundary", -9.0)
+    assert d.source == "network"
+    assert LearnerConfig().reflexes_after == 0
+    with pytest.raises(ConfigError, match="reflexes_after"):
+        LearnerConfig(reflexes_after=-1)
