@@ -136,6 +136,17 @@ class LearnerConfig:
     breaks a cycle, and the undiscounted b's along it only sink — while the reflexes cannot be
     trapped (SPEC §6): a trial the network has not finished in that many steps is finished by
     them, and the next trial starts from their way out (docs/learner.md, "Reflex takeover")."""
+    veto_blocked: bool = False
+    """Whether a network move into a lane the sensors show blocked is vetoed (ours; False = the
+    chapter read literally, where the reflexes act only when no module knows the situation).
+    True: when an obstacle point sensed in the 40-vector lies in the rectangle one step along
+    the chosen action would sweep (the reflexes' lane test, teseo_bullet.task.reflexes, with
+    the Nomad's 0.23 m radius, the 0.25 m step and no margins), avoid collision subsumes the
+    network as it subsumes the other reflexes: the reflexes act, and the step is learned as an
+    unexperienced one (§6.1: growth makes the situation an exemplar of their action;
+    opportunity 'vetoed'). Needs the 40-vector (n_inputs = 40). Door posts between the beams
+    are still missed, but a post that a beam sees straight ahead is no longer driven into
+    (docs/learner.md, "Vetoed moves")."""
     defer_new_exemplars: bool = False
     """Whether an exemplar that growth put into a module during the current trial waits for the
     trial's end before it can win (ours; False = the chapter read literally). The 40-vector
@@ -180,9 +191,11 @@ class LearnerConfig:
         if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
             raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
         for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars",
-                     "bridge_reflexes"):
+                     "bridge_reflexes", "veto_blocked"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
+        if self.veto_blocked and self.n_inputs != 40:
+            raise ConfigError(f"learner config: veto_blocked reads the 40-vector's ranges, but n_inputs is {self.n_inputs}")
         if self.activation not in ACTIVATIONS:
             raise ConfigError(f"learner config: activation must be one of {ACTIVATIONS}, got {self.activation!r}")
         if self.growth_overlap not in OVERLAP_TESTS:
@@ -256,12 +269,13 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # a route that reaches the goal within 3 b̂₀ settles and is anchored (docs/learner.md,
     # "Settled routes", "Anchored routes"), and a network step that hands the robot to the
     # reflexes is judged when they hand it back (docs/learner.md, "Bridged transitions"); a
-    # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover").
+    # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover"),
+    # and a move into a lane the sensors show blocked is vetoed ("Vetoed moves").
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
-        "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100,
+        "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
     },
 }
 

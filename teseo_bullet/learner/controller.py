@@ -52,7 +52,7 @@ def _wrap_deg_array(angle: np.ndarray) -> np.ndarray:
 class _Pending:
     """The decision awaiting its learning step."""
 
-    kind: str            # "reflex" | "network" | "takeover" (a reflex step forced by reflexes_after)
+    kind: str            # "reflex" | "network" | "takeover" (forced by reflexes_after) | "veto" (veto_blocked)
     module: int          # j(t)
     action_deg: float    # α(t)
     x: np.ndarray        # the situation of the decision
@@ -97,6 +97,7 @@ class Controller:
         self._bridge: _Pending | None = None  # bridge_reflexes: a network transition awaiting its end
         self._bridge_z = 0.0                  # z accumulated by it, through the reflex steps
         self._path_anchor: list[tuple[np.ndarray, int]] = []  # settle_anchor: weakly won steps
+        self._lane_cfg: tuple[Any, Any] | None = None  # veto_blocked: the reflexes' lane geometry
         self._trial_first_e = 0  # exemplars from this index on were made in the current trial
         # learn() classifies x_next; decide() is then called with the same situation. With few
         # exemplars (the direct path of _near) the distances are kept and only the rows that
@@ -434,9 +435,30 @@ class Controller:
         l = mu + sigma * float(self._rng.standard_normal()) if sigma > 0.0 else mu   # eq. 6.2
         s = min(max(l, -cfg.s_max_deg), cfg.s_max_deg)                 # eq. 6.3
         action = wrap_deg(pa_deg + s)
+        if cfg.veto_blocked and not self._lane_free(x, action):
+            # The sensed obstacles lie in the lane this move would sweep: avoid collision
+            # subsumes the network too; the step is learned as an unexperienced one (§6.1).
+            return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cand, dist, -1, kind="veto")
         self._pending = _Pending("network", j, action, x.copy(), members, a_j, l, mu, sigma)
         return Decision(action_deg=action, prototype_deg=pa_deg, exploration_deg=s, mu=mu, sigma=sigma, l=l,
                         module=j, source="network", reflex=None, b_value=float(self._b[j]))
+
+    def _lane_free(self, x: np.ndarray, action_deg: float) -> bool:
+        """veto_blocked: whether no obstacle sensed in x lies in the lane one step along action_deg sweeps.
+
+        The reflexes' own lane test (``teseo_bullet.task.reflexes.free_directions``), with their
+        default geometry and no margins: the disc's width, one step plus its radius long.
+        """
+        from teseo_bullet.task import reflexes
+        from teseo_bullet.task.situation import SituationConfig, ranges_m
+
+        if self._lane_cfg is None:
+            self._lane_cfg = (reflexes.ReflexConfig(front_margin_m=0.0, side_margin_m=0.0), SituationConfig())
+        rcfg, sit = self._lane_cfg
+        ir_m, sonar_m = ranges_m(x, sit)
+        points = reflexes.obstacle_points(ir_m, sonar_m, sit, rcfg.robot_radius_m)
+        free, _ = reflexes.free_directions(points, rcfg)
+        return bool(free[reflexes.direction_index(action_deg)])
 
     def _reflex_step(self, x: np.ndarray, reflex_action_deg: float, reflex: str | None, b_estimate: float,
                      cand: np.ndarray, dist: np.ndarray, winner: int, kind: str = "reflex") -> Decision:
@@ -546,7 +568,7 @@ class Controller:
         if p.kind != "network":
             # §6.1: the module growth put the situation into is j(t); only its b learns.
             self._b[j] += beta * delta                                                  # eq. 6.5
-            opportunity = "unexperienced" if p.kind == "reflex" else "takeover"
+            opportunity = {"reflex": "unexperienced", "takeover": "takeover", "veto": "vetoed"}[p.kind]
         else:
             opportunity = self._judge(p, delta, x_next)
         return self._close_step(p, z, delta, opportunity)

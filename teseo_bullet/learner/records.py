@@ -47,8 +47,9 @@ class Learning:
     """'unexperienced' (§6.1), 'within' (§6.2), 'badly' (§6.3), 'stuck' (the ``stuck_c`` option),
     'continued' (``td_mode='module'``: the same module continues, nothing was judged), 'bridged'
     (``bridge_reflexes``: no module wins the next situation; the transition is judged when one
-    does, and ``td_error`` is NaN here) or 'takeover' (``reflexes_after``: a reflex step forced by
-    the trial's length, learned as 'unexperienced')."""
+    does, and ``td_error`` is NaN here), 'takeover' (``reflexes_after``: a reflex step forced by
+    the trial's length) or 'vetoed' (``veto_blocked``: the network's move was into a sensed
+    obstacle), the last two learned as 'unexperienced'."""
     b_value: float
     """b_j after this step's update."""
     module: int = -1

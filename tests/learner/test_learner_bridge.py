@@ -153,3 +153,27 @@ def test_reflexes_after_hands_the_rest_of_a_long_trial_to_the_reflexes():
     assert LearnerConfig().reflexes_after == 0
     with pytest.raises(ConfigError, match="reflexes_after"):
         LearnerConfig(reflexes_after=-1)
+
+
+def test_veto_blocked_hands_a_move_into_a_sensed_obstacle_to_the_reflexes():
+    # A 40-vector with one obstacle: IR 0 (the goal direction) reads 0.12 m, so a point at
+    # 0.23 + 0.12 = 0.35 m straight ahead. m0 (pa 0°) wins the situation. The lane along 0°
+    # (0.23 m either side, 0.23 + 0.25 m long) holds the point: vetoed. Along 90° the point
+    # is 0.35 m to the side of the lane's axis, outside its 0.23 m half-width: free.
+    x = np.ones(40)
+    x[0] = 0.12 / 0.6
+    x[32:] = 0.0
+    x[33] = 1.0
+    for pa, vetoed in ((0.0, True), (90.0, False)):
+        ctl = Controller.from_arrays(LearnerConfig(sigma_per_c_deg=0.0, veto_blocked=True), centres=x[None, :],
+                                     exemplar_module=np.array([0]), weights=np.zeros(1), b=np.array([-2.0]),
+                                     d=np.array([0.4]), c=np.array([0]), pa_deg=np.array([pa]))
+        d = ctl.decide(x, 135.0, "avoid_collision", -9.0)
+        if vetoed:
+            assert (d.source, d.reflex, d.action_deg, d.module) == ("reflex", "avoid_collision", 135.0, -1)
+            assert ctl.n_exemplars == 2 and float(ctl.pa_deg[1]) == 135.0     # growth, as §6.1
+            assert ctl.learn(-0.75, x, -9.0).opportunity == "vetoed"
+        else:
+            assert (d.source, d.action_deg, d.module) == ("network", 90.0, 0)
+    with pytest.raises(ConfigError, match="veto_blocked"):
+        LearnerConfig(veto_blocked=True, n_inputs=2)

@@ -81,5 +81,6 @@ def test_learner_presets():
     assert ours == LearnerConfig(**LEARNER_PRESETS["ours"])
     assert (ours.k_d, ours.k_exp, ours.sigma_per_c_deg, ours.defer_new_exemplars) == (0.7, 5, 0.0, True)
     assert (ours.settle_factor, ours.settle_anchor, ours.bridge_reflexes, ours.reflexes_after) == (3.0, 0.6, True, 100)
+    assert ours.veto_blocked is True and LearnerConfig().veto_blocked is False
     with pytest.raises(ConfigError, match="unknown learner preset 'x' .known: paper, ours"):
         learner_preset("x")
