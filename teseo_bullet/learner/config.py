@@ -99,7 +99,7 @@ class LearnerConfig:
     ends the trial first; a cut trial drops it). b̂ is the return of a clear straight run, so
     read literally a move into unknown ground always looks good, however long the reflexes
     then take to bring the robot back: a module and the reflexes can hand the robot to each
-    other forever, each of the module's steps rewarded (docs/learner.md, "Bridged transitions")."""
+    other forever, each of the module's steps rewarded (docs/learner.md, "Bridged transitions and anchored routes")."""
     replay_beta: float | None = None
     """Critic rate of the goal replay (§6.4) (ours; None = eq. 6.5's asymmetric β, the chapter
     read literally). With β = 0.75 up and 0.075 down, a replay barely lowers an optimistic b:
@@ -127,7 +127,7 @@ class LearnerConfig:
     of its winner's field is where the route is easiest to take away: the exemplar that growth
     leaves at the next, unclassified, situation (as wide as its module) is nearer to it than the
     winner's own exemplar, so from the next trial on it wins there too and turns the robot
-    early. Anchored, the route's winners keep their places (docs/learner.md, "Anchored routes")."""
+    early. Anchored, the route's winners keep their places (docs/learner.md, "Bridged transitions and anchored routes")."""
     reflexes_after: int = 0
     """From the reflexes_after-th decision of a trial on, the reflexes act at every step, whatever
     the network knows (ours; 0 = never, the chapter read literally). Each such step is learned
@@ -267,8 +267,8 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # paper in k_d (0.7 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
     # (σ = 0: the k_exp switch to the best-valued active module is the only exploration), and
     # a route that reaches the goal within 3 b̂₀ settles and is anchored (docs/learner.md,
-    # "Settled routes", "Anchored routes"), and a network step that hands the robot to the
-    # reflexes is judged when they hand it back (docs/learner.md, "Bridged transitions"); a
+    # "Settled routes", "Bridged transitions and anchored routes"), a network step that hands
+    # the robot to the reflexes is judged when they hand it back (same section); a
     # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover"),
     # and a move into a lane the sensors show blocked is vetoed ("Vetoed moves").
     "ours": {

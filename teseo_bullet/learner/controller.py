@@ -29,6 +29,8 @@ import numpy as np
 from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.learner.config import LearnerConfig
 from teseo_bullet.learner.records import Decision, Greedy, Learning
+from teseo_bullet.task import reflexes as _reflexes
+from teseo_bullet.task.situation import SituationConfig, ranges_m
 
 SNAPSHOT_FORMAT = "teseo_bullet.learner.Controller"
 SNAPSHOT_VERSION = 1
@@ -46,6 +48,14 @@ def wrap_deg(angle: float) -> float:
 
 def _wrap_deg_array(angle: np.ndarray) -> np.ndarray:
     return np.mod(angle + 180.0, 360.0) - 180.0
+
+
+# The opportunity a reflex step is reported as, by the reason the reflexes acted (_Pending.kind).
+_REFLEX_OPPORTUNITY = {"reflex": "unexperienced", "takeover": "takeover", "veto": "vetoed"}
+# veto_blocked: the reflexes' lane test with their default geometry (the Nomad's radius, one
+# step) and no margins, on the 40-vector's ranges.
+_LANE_REFLEXES = _reflexes.ReflexConfig(front_margin_m=0.0, side_margin_m=0.0)
+_LANE_SITUATION = SituationConfig()
 
 
 @dataclass
@@ -97,7 +107,6 @@ class Controller:
         self._bridge: _Pending | None = None  # bridge_reflexes: a network transition awaiting its end
         self._bridge_z = 0.0                  # z accumulated by it, through the reflex steps
         self._path_anchor: list[tuple[np.ndarray, int]] = []  # settle_anchor: weakly won steps
-        self._lane_cfg: tuple[Any, Any] | None = None  # veto_blocked: the reflexes' lane geometry
         self._trial_first_e = 0  # exemplars from this index on were made in the current trial
         # learn() classifies x_next; decide() is then called with the same situation. With few
         # exemplars (the direct path of _near) the distances are kept and only the rows that
@@ -449,16 +458,10 @@ class Controller:
         The reflexes' own lane test (``teseo_bullet.task.reflexes.free_directions``), with their
         default geometry and no margins: the disc's width, one step plus its radius long.
         """
-        from teseo_bullet.task import reflexes
-        from teseo_bullet.task.situation import SituationConfig, ranges_m
-
-        if self._lane_cfg is None:
-            self._lane_cfg = (reflexes.ReflexConfig(front_margin_m=0.0, side_margin_m=0.0), SituationConfig())
-        rcfg, sit = self._lane_cfg
-        ir_m, sonar_m = ranges_m(x, sit)
-        points = reflexes.obstacle_points(ir_m, sonar_m, sit, rcfg.robot_radius_m)
-        free, _ = reflexes.free_directions(points, rcfg)
-        return bool(free[reflexes.direction_index(action_deg)])
+        ir_m, sonar_m = ranges_m(x, _LANE_SITUATION)
+        points = _reflexes.obstacle_points(ir_m, sonar_m, _LANE_SITUATION, _LANE_REFLEXES.robot_radius_m)
+        free, _ = _reflexes.free_directions(points, _LANE_REFLEXES)
+        return bool(free[_reflexes.direction_index(action_deg)])
 
     def _reflex_step(self, x: np.ndarray, reflex_action_deg: float, reflex: str | None, b_estimate: float,
                      cand: np.ndarray, dist: np.ndarray, winner: int, kind: str = "reflex") -> Decision:
@@ -568,7 +571,7 @@ class Controller:
         if p.kind != "network":
             # §6.1: the module growth put the situation into is j(t); only its b learns.
             self._b[j] += beta * delta                                                  # eq. 6.5
-            opportunity = {"reflex": "unexperienced", "takeover": "takeover", "veto": "vetoed"}[p.kind]
+            opportunity = _REFLEX_OPPORTUNITY[p.kind]
         else:
             opportunity = self._judge(p, delta, x_next)
         return self._close_step(p, z, delta, opportunity)
@@ -659,7 +662,7 @@ class Controller:
             self._replay()
             self._settle_path()
         self._trial_b_hat = None
-        self._path_anchor = []
+        self._path_anchor.clear()
         self._path_module.clear()
         self._path_action.clear()
         self._path_z.clear()

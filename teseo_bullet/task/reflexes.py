@@ -141,7 +141,6 @@ class BoundaryMemory:
         side: LEFT or RIGHT, the side the obstacle is kept on; chosen once when tracking starts.
         start_distance_m: the odometric goal distance where tracking began (the Bug hit point).
         steps: decisions since tracking began.
-        nearest_m: the smallest goal distance met while tracking this boundary.
         looped: the boundary has been gone round once; leave at its point nearest the goal.
         path: dead-reckoned positions (goal frame, m) held while tracking, for loop detection.
     """
@@ -150,7 +149,6 @@ class BoundaryMemory:
     side: int = RIGHT
     start_distance_m: float = math.inf
     steps: int = 0
-    nearest_m: float = math.inf
     looped: bool = False
     path: list[tuple[float, float]] = field(default_factory=list)
 
@@ -316,18 +314,18 @@ class Reflexes:
         here = self._dead_reckon(d)
 
         if mem.tracking:
-            mem.nearest_m = min(mem.nearest_m, d)
-            earlier = np.asarray(mem.path[: max(0, len(mem.path) - cfg.loop_min_steps)]).reshape(-1, 2)
-            back = np.flatnonzero(np.hypot(earlier[:, 0] - here[0], earlier[:, 1] - here[1]) < cfg.loop_radius_m)
-            if not mem.looped and back.size:
-                # Gone round a closed boundary without getting closer than the hit point:
-                # leave where this boundary comes nearest the goal (Bug1). The loop is the
-                # path since the position it came back to; positions are goal-centred, so
-                # their norms are goal distances. (Nearer points held before the loop, e.g.
-                # before the learner carried the robot away, are not on this boundary.)
-                mem.looped = True
-                loop = np.asarray(mem.path[int(back[0]):] + [here])
-                mem.start_distance_m = float(np.hypot(loop[:, 0], loop[:, 1]).min()) + 2.0 * cfg.leave_margin_m
+            if not mem.looped:
+                earlier = np.asarray(mem.path[: max(0, len(mem.path) - cfg.loop_min_steps)]).reshape(-1, 2)
+                back = np.flatnonzero(np.hypot(earlier[:, 0] - here[0], earlier[:, 1] - here[1]) < cfg.loop_radius_m)
+                if back.size:
+                    # Gone round a closed boundary without getting closer than the hit point:
+                    # leave where this boundary comes nearest the goal (Bug1). The loop is the
+                    # path since the position it came back to; positions are goal-centred, so
+                    # their norms are goal distances. (Nearer points held before the loop, e.g.
+                    # before the learner carried the robot away, are not on this boundary.)
+                    mem.looped = True
+                    loop = np.asarray(mem.path[int(back[0]):] + [here])
+                    mem.start_distance_m = float(np.hypot(loop[:, 0], loop[:, 1]).min()) + 2.0 * cfg.leave_margin_m
             mem.path.append(here)
         # Bug leave rule: closer to the goal than at the hit point, and the goal direction free.
         # Closer but blocked is a new hit point (ours): tracking restarts there, choosing its
@@ -339,7 +337,7 @@ class Reflexes:
             # The hit point: avoid collision takes the free direction nearest the goal, and
             # that choice fixes, once, the side boundary tracking will keep the obstacle on.
             self.memory = mem = BoundaryMemory(tracking=True, side=self._choose_side(free, x),
-                                               start_distance_m=d, steps=1, nearest_m=d, path=[here])
+                                               start_distance_m=d, steps=1, path=[here])
             chosen = first_free(closest_order(0, -mem.side), free, roomy, slack=2)
             behaviour = AVOID_COLLISION
             if chosen is not None and chosen != N_DIRECTIONS // 2:

@@ -97,7 +97,7 @@ def tracking(side=RIGHT, start=4.0):
     """Reflexes that last moved straight at the goal from 5.25 m and now track a boundary."""
     r = Reflexes()
     r.propose(vector(), 5.25)
-    r.memory = BoundaryMemory(tracking=True, side=side, start_distance_m=start, nearest_m=start)
+    r.memory = BoundaryMemory(tracking=True, side=side, start_distance_m=start)
     return r
 
 
@@ -168,10 +168,10 @@ def test_going_round_an_island_leaves_at_its_nearest_point():
     # the nearest goal distance on that loop (positions are goal-centred: (0, 4.2) is 4.2 m
     # away) plus twice the leave margin, 4.2 + 0.1. The point 3 m from the goal, held before
     # the loop (where the learner, say, had taken the robot), is not on it and does not count,
-    # though it is the nearest of the whole tracking (nearest_m).
+    # though it is the nearest of the whole tracking.
     r = Reflexes()
     r.propose(vector(), 5.0)
-    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, nearest_m=3.0,
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0,
                               path=[(3.0, 0.0), (4.75, 0.0)] + [(0.0, 4.2)] + [(9.0, 9.0)] * 11)
     r.propose(vector(ir={12: 0.3}), 4.75)
     assert r.memory.looped and r.memory.tracking
