@@ -106,6 +106,19 @@ class LearnerConfig:
     every b along a known path stays near the no-module estimate whatever the path cost, and
     'the activated module with the best b' (k_exp) is then chosen by noise. A number uses that
     rate for both signs in the replay, so b follows the return the successful trial actually got."""
+    replay_runs: bool = False
+    """How the goal replay (§6.4) judges a module's prototype (ours; False = the chapter read
+    literally: pa_j may move towards α(t) when δ ≥ k_z, with b_j as the trial has left it).
+    True: each replayed transition is judged as the decision it was. With td_mode 'module' a
+    transition is a run of one module's consecutive steps, and their actions may differ (the
+    k_exp switch borrows a prototype only where the best-valued module is active); pa_j may then
+    move to the prototype nearest the circular mean of the run's actions — the way the module
+    actually drove the robot — instead of towards the run's first action. And the test δ ≥ k_z
+    compares the run's return with b_j as it was when the run began, not with the value the
+    trial's own TD steps have given it since: those steps judge the new way against a b the
+    old way earned, and can lift b_j above what the new way then returns, so the replay would
+    refuse the very action that made the trial short. b_j itself is still replayed with eq. 6.5's δ
+    (docs/learner.md, "Replayed runs")."""
     settle_factor: float = 0.0
     """When a trial reaches the goal with a total reinforcement of at least settle_factor · b̂₀
     (b̂₀: the no-module estimate of the trial's first situation, the return of a clear straight
@@ -191,7 +204,7 @@ class LearnerConfig:
         if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
             raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
         for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars",
-                     "bridge_reflexes", "veto_blocked"):
+                     "bridge_reflexes", "veto_blocked", "replay_runs"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
         if self.veto_blocked and self.n_inputs != 40:
@@ -270,12 +283,14 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # "Settled routes", "Bridged transitions and anchored routes"), a network step that hands
     # the robot to the reflexes is judged when they hand it back (same section); a
     # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover"),
-    # and a move into a lane the sensors show blocked is vetoed ("Vetoed moves").
+    # a move into a lane the sensors show blocked is vetoed ("Vetoed moves"), and the goal
+    # replay judges each module's run as the decision it was ("Replayed runs").
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
+        "replay_runs": True,
     },
 }
 

@@ -102,6 +102,7 @@ class Controller:
         self._path_module: list[int] = []
         self._path_action: list[float] = []
         self._path_z: list[float] = []
+        self._path_b: list[float] = []   # b_j(t) when decision t was taken (replay_runs)
         self._pending: _Pending | None = None
         self._carry_z = 0.0  # td_mode 'module': z accumulated while the same module continues
         self._bridge: _Pending | None = None  # bridge_reflexes: a network transition awaiting its end
@@ -544,13 +545,14 @@ class Controller:
         x_next = self._check_x(x_next, "x_next")
         cfg = self._config
         j = p.module
+        b_decided = float(self._b[j])   # before this step's learning: b_j(t) as decided (replay_runs)
         b_next, i = self._winner_value(x_next, b_estimate_next)
         if cfg.td_mode == "module" and i == j and z >= cfg.k_z:
             # The same module continues: no transition yet; its z waits for the one that ends it.
             # A step that alone costs less than k_z (a collision, an emergency stop) always
             # ends the transition, so a module cannot keep driving into an obstacle unjudged.
             self._carry_z += z
-            return self._close_step(p, z, z, "continued")
+            return self._close_step(p, z, z, "continued", b_decided)
         z_total = z + self._carry_z
         self._carry_z = 0.0
         if self._bridge is not None:
@@ -565,7 +567,7 @@ class Controller:
         if p.kind == "network" and i < 0 and cfg.bridge_reflexes:
             # The next situation is the reflexes': judge j once they hand back to a module.
             self._bridge, self._bridge_z = p, z_total
-            return self._close_step(p, z, math.nan, "bridged")
+            return self._close_step(p, z, math.nan, "bridged", b_decided)
         delta = z_total + b_next - float(self._b[j])   # eq. 6.5's bracket
         beta = cfg.beta_reward if delta >= 0.0 else cfg.beta_penalty
         if p.kind != "network":
@@ -574,7 +576,7 @@ class Controller:
             opportunity = _REFLEX_OPPORTUNITY[p.kind]
         else:
             opportunity = self._judge(p, delta, x_next)
-        return self._close_step(p, z, delta, opportunity)
+        return self._close_step(p, z, delta, opportunity, b_decided)
 
     def _close_bridge(self, b_next: float, x_next: np.ndarray | None) -> None:
         """bridge_reflexes: judge the waiting network transition with δ = Σz + b_next − b_j."""
@@ -638,7 +640,7 @@ class Controller:
             self._add_exemplar(p.x, -1, cfg.u_radius)
         return opportunity
 
-    def _close_step(self, p: _Pending, z: float, delta: float, opportunity: str) -> Learning:
+    def _close_step(self, p: _Pending, z: float, delta: float, opportunity: str, b_decided: float) -> Learning:
         """Record the step on the replay path, clear the pending decision, report it."""
         j = p.module
         if (self._config.settle_anchor > 0.0 and p.kind == "network" and p.act.size
@@ -647,6 +649,7 @@ class Controller:
         self._path_module.append(j)
         self._path_action.append(p.action_deg)
         self._path_z.append(z)
+        self._path_b.append(b_decided)
         self._pending = None
         return Learning(td_error=delta, opportunity=opportunity, b_value=float(self._b[j]), module=j)
 
@@ -666,6 +669,7 @@ class Controller:
         self._path_module.clear()
         self._path_action.clear()
         self._path_z.clear()
+        self._path_b.clear()
         self._pending = None
         self._carry_z = 0.0
         self._trial_first_e = self._n_e
@@ -698,15 +702,22 @@ class Controller:
         while t >= 0:
             j = self._path_module[t]
             z = self._path_z[t]
+            last = t
             if cfg.td_mode == "module":
                 # One transition per run of consecutive steps of j: their z summed; pa follows
-                # the action that entered the run (its first step).
+                # the action that entered the run (its first step), or with replay_runs the
+                # run's mean direction.
                 while t > 0 and self._path_module[t - 1] == j:
                     t -= 1
                     z += self._path_z[t]
             delta = z + v_next - float(self._b[j])
-            if delta >= cfg.k_z and not self._settled[j]:
-                self._pa[j] = self._closer_prototype(self._path_action[t], int(self._pa[j]))
+            if cfg.replay_runs:
+                judged = z + v_next - self._path_b[t]   # against b_j as it was when the run began
+                action = self._run_direction(t, last)
+            else:
+                judged, action = delta, self._path_action[t]
+            if judged >= cfg.k_z and not self._settled[j]:
+                self._pa[j] = self._closer_prototype(action, int(self._pa[j]))
             if cfg.replay_beta is not None:
                 beta = cfg.replay_beta
             else:
@@ -714,6 +725,17 @@ class Controller:
             self._b[j] += beta * delta
             v_next = float(self._b[j])
             t -= 1
+
+    def _run_direction(self, first: int, last: int) -> float:
+        """replay_runs: the circular mean of the path's actions first..last (degrees); the first
+        action when they cancel out (a run that went back the way it came)."""
+        if last == first:
+            return self._path_action[first]
+        rad = np.deg2rad(np.asarray(self._path_action[first:last + 1], dtype=np.float64))
+        c, s = float(np.cos(rad).sum()), float(np.sin(rad).sum())
+        if math.hypot(c, s) < 1e-9:
+            return self._path_action[first]
+        return math.degrees(math.atan2(s, c))
 
     # ------------------------------------------------------------------ maps
     def greedy(self, X: Any) -> Greedy:
@@ -873,6 +895,7 @@ class Controller:
             "path_module": np.array(self._path_module, dtype=np.int64),
             "path_action_deg": np.array(self._path_action, dtype=np.float64),
             "path_z": np.array(self._path_z, dtype=np.float64),
+            "path_b": np.array(self._path_b, dtype=np.float64),
             "pending_x": np.zeros(0) if p is None else p.x,
             "pending_members": np.zeros(0, dtype=np.int64) if p is None else p.members,
             "pending_act": np.zeros(0) if p is None else p.act,
@@ -937,6 +960,12 @@ class Controller:
         ctl._path_z = [float(v) for v in arrays["path_z"]]
         if not (len(ctl._path_module) == len(ctl._path_action) == len(ctl._path_z)):
             raise DatasetError(f"learner snapshot {path}: path arrays differ in length")
+        if "path_b" in arrays:
+            ctl._path_b = [float(v) for v in arrays["path_b"]]
+            if len(ctl._path_b) != len(ctl._path_module):
+                raise DatasetError(f"learner snapshot {path}: path arrays differ in length")
+        else:   # written before replay_runs: the values as saved stand in for those at decision time
+            ctl._path_b = [float(ctl._b[j]) for j in ctl._path_module]
         if "settled" in arrays:   # absent in snapshots written before settle_factor: none settled
             try:
                 ctl._set_settled(arrays["settled"], where=f"learner snapshot {path}")
