@@ -35,6 +35,7 @@ or the move was stopped, :meth:`Reflexes.note_action` tells it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -96,6 +97,17 @@ class ReflexConfig:
             at least ``loop_min_steps`` decisions earlier (ours: 0.2 m); it then leaves at the
             point of that loop nearest the goal, as Bug1 does (ours).
         loop_min_steps: see ``loop_radius_m`` (ours: 12).
+        edge_near_m: the corner shield's reach (ours: 0.6 m, the IR range; 0 turns it off).
+            Where a beam sees an obstacle nearer than this and a neighbouring beam sees
+            nothing, or something at least ``edge_gap_m`` farther, the obstacle's edge lies
+            between the two beams, unseen; an *edge point* is placed there, at the near
+            range, ``edge_fraction`` of the way (22.5°) towards the neighbour. The chosen
+            move's lane, without margins, must be clear of the sensed and the edge points;
+            if it is not, avoid collision turns to the nearest lane that is (see
+            :func:`edge_points` and docs/env.md, "Corner shield").
+        edge_gap_m: see ``edge_near_m`` (ours: 0.15 m).
+        edge_fraction: see ``edge_near_m``; in (0, 1] (ours: 0.5, halfway, as the edge is
+            equally likely anywhere between the beams).
     """
 
     robot_radius_m: float = 0.23
@@ -109,6 +121,9 @@ class ReflexConfig:
     leave_margin_m: float = 0.05
     loop_radius_m: float = 0.2
     loop_min_steps: int = 12
+    edge_near_m: float = 0.6
+    edge_gap_m: float = 0.15
+    edge_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
@@ -122,6 +137,8 @@ class ReflexConfig:
                 raise ConfigError(f"ReflexConfig.{name} must be > 0, got {getattr(self, name)!r}")
         if self.sweep_start_deg > 180:
             raise ConfigError(f"ReflexConfig.sweep_start_deg must be <= 180, got {self.sweep_start_deg!r}")
+        if not 0 < self.edge_fraction <= 1:
+            raise ConfigError(f"ReflexConfig.edge_fraction must be in (0, 1], got {self.edge_fraction!r}")
 
 
 @dataclass(frozen=True)
@@ -173,6 +190,30 @@ def obstacle_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig,
     a = np.concatenate([angles, angles])[hit]
     r = radius_m + ranges[hit]
     return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+
+
+def edge_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig, cfg: ReflexConfig) -> np.ndarray:
+    """(E, 2) inferred corner positions, in the frame of :func:`obstacle_points` (ours).
+
+    A direction whose nearer reading (infrared or sonar) is below ``cfg.edge_near_m``, next to a
+    direction whose nearer reading is at least ``cfg.edge_gap_m`` farther (or nothing), has the
+    obstacle's edge on that side, somewhere before the neighbour: a thin post seen by one beam
+    only. One point per such pair, at the near range from the surface, ``cfg.edge_fraction`` ·
+    22.5° from the near direction towards the far one.
+    """
+    if cfg.edge_near_m <= 0:
+        return np.zeros((0, 2))
+    ir_hit = ir_m < sit.ir_max_range_m * (1 - 1e-6)
+    sonar_hit = sonar_m < sit.sonar_max_range_m * (1 - 1e-6)
+    near = np.minimum(np.where(ir_hit, ir_m, np.inf), np.where(sonar_hit, sonar_m, np.inf))
+    out = []
+    for side in (1, -1):                       # the neighbour counter-clockwise, then clockwise
+        other = np.roll(near, -side)           # other[k] = near[k + side]
+        k = np.flatnonzero((near < cfg.edge_near_m) & (other >= near + cfg.edge_gap_m))
+        a = np.deg2rad((k + side * cfg.edge_fraction) * DIRECTION_STEP_DEG)
+        r = cfg.robot_radius_m + near[k]
+        out.append(np.stack([r * np.cos(a), r * np.sin(a)], axis=1))
+    return np.concatenate(out, axis=0)
 
 
 _UNIT = np.stack([np.cos(np.deg2rad(DIRECTIONS_DEG)), np.sin(np.deg2rad(DIRECTIONS_DEG))], axis=1)  # (16, 2)
@@ -258,6 +299,7 @@ class Reflexes:
     ) -> None:
         self.config = config
         self.situation_config = situation_config
+        self._tight = dataclasses.replace(config, front_margin_m=0.0, side_margin_m=0.0)  # the shield's lanes
         self.reset()
 
     def reset(self) -> None:
@@ -365,11 +407,37 @@ class Reflexes:
         if chosen is None:  # boxed in: nothing free anywhere; take the most room
             wanted = 0 if heading is None else direction_index(heading)
             chosen, behaviour = closest_free(free, room, wanted, -mem.side), AVOID_COLLISION
+        shielded = self._shield(chosen, points, ir_m, sonar_m, free)
+        if shielded != chosen:
+            chosen, behaviour = shielded, AVOID_COLLISION
         action = float(DIRECTIONS_DEG[chosen])
         self._last_action_deg = action
         self._last_goal_distance_m = d
         self._stopped = False
         return ReflexProposal(action_deg=action, behaviour=behaviour)
+
+    def _shield(self, chosen: int, points: np.ndarray, ir_m: np.ndarray, sonar_m: np.ndarray,
+                free: np.ndarray) -> int:
+        """The corner shield (``ReflexConfig.edge_near_m``): ``chosen``, or, when its lane without
+        margins holds a sensed or an inferred edge point, the nearest direction whose lane is
+        clear of both and that is also ``free`` (the reflexes' own lanes, with their margins);
+        ties turn away from the nearest point in ``chosen``'s lane. Unchanged when none is."""
+        edges = edge_points(ir_m, sonar_m, self.situation_config, self.config)
+        if not len(edges):
+            return chosen
+        everything = np.concatenate([points, edges], axis=0) if len(points) else edges
+        along, across = lane_geometry(everything)
+        clear, room = free_directions(everything, self._tight, geometry=(along, across))
+        if clear[chosen]:
+            return chosen
+        clear &= free
+        if not clear.any():
+            return chosen
+        blocking = np.flatnonzero((across[:, chosen] < self._tight.robot_radius_m) & (along[:, chosen] > 0))
+        nearest = everything[blocking[np.argmin(along[blocking, chosen])]]
+        u = _UNIT[chosen]
+        on_left = u[0] * nearest[1] - u[1] * nearest[0] > 0
+        return closest_free(clear, room, chosen, RIGHT if on_left else LEFT)
 
     def _dead_reckon(self, d: float) -> tuple[float, float]:
         """The robot's position in a goal-centred frame, from the goal distance and the last action.

@@ -222,3 +222,50 @@ def test_every_proposal_is_a_sensor_direction_and_free_when_one_is(ir, sonar, d)
         free, _ = free_directions(obstacle_points(ir_m, sonar_m, SIT, 0.23), ReflexConfig())
         k = int(np.flatnonzero(DIRECTIONS_DEG == p.action_deg)[0])
         assert free[k] or not free.any()
+
+
+def test_edge_points_sit_between_a_near_beam_and_a_clear_neighbour():
+    from teseo_bullet.task.reflexes import edge_points
+
+    cfg = ReflexConfig()
+    # IR 15 (−22.5°) sees a post at 0.17 m; its neighbours 0 and 14 see nothing: the post's
+    # edges lie somewhere towards each, so one point halfway to each, 0.23 + 0.17 = 0.40 m out.
+    ir = np.full(16, 0.6)
+    ir[15] = 0.17
+    pts = edge_points(ir, np.full(16, 6.5), SIT, cfg)
+    a = np.deg2rad([-11.25, -33.75])
+    np.testing.assert_allclose(pts, np.stack([0.40 * np.cos(a), 0.40 * np.sin(a)], axis=1), atol=1e-12)
+    # IR 0 at 0.25 m is within 0.15 m of IR 15's 0.17 m: no edge between them; IR 0 has one
+    # towards IR 1 (11.25°, 0.48 m out), and IR 15 still one towards IR 14.
+    ir[0] = 0.25
+    pts = edge_points(ir, np.full(16, 6.5), SIT, cfg)
+    a = np.deg2rad([11.25, -33.75])
+    np.testing.assert_allclose(pts, np.stack([[0.48, 0.40] * np.cos(a), [0.48, 0.40] * np.sin(a)], axis=1),
+                               atol=1e-12)
+    # A sonar echo counts as a reading too; nothing nearer than edge_near_m, or the shield off: none.
+    assert len(edge_points(np.full(16, 0.6), np.r_[np.full(15, 6.5), 0.17], SIT, cfg)) == 2
+    assert len(edge_points(np.full(16, 0.6), np.r_[np.full(15, 6.5), 0.7], SIT, cfg)) == 0
+    assert len(edge_points(ir, np.full(16, 6.5), SIT, ReflexConfig(edge_near_m=0.0))) == 0
+
+
+def test_the_corner_shield_turns_away_from_a_post_between_the_beams():
+    # The door post of the office: IR 15 sees it at 0.17 m, nothing else is near. The goal lane
+    # is blocked by the sensed point (0.40 m at −22.5°: along 0.370, across 0.153 < 0.27), so
+    # this is a hit point; 22.5° is free (across 0.40 sin 45° = 0.283 > 0.27) but not roomy,
+    # as are 45° and −67.5°, so avoid collision takes the nearest free one, 22.5°. Its lane,
+    # without margins, holds the edge point at −11.25° (33.75° off: along 0.333 < 0.48, across
+    # 0.222 < 0.23): the post's unseen corner. The shield turns away from it, to the left: 45°
+    # (the edge point 56.25° off, across 0.333; the sensed one 67.5° off, across 0.370).
+    x = vector(ir={15: 0.17})
+    p = Reflexes(ReflexConfig(edge_near_m=0.0)).propose(x, 5.0)
+    assert (p.action_deg, p.behaviour) == (22.5, AVOID_COLLISION)
+    p = Reflexes().propose(x, 5.0)
+    assert (p.action_deg, p.behaviour) == (45.0, AVOID_COLLISION)
+
+
+def test_edge_fraction_is_validated():
+    from teseo_bullet.errors import ConfigError
+
+    for bad in (0.0, 1.5):
+        with pytest.raises(ConfigError, match="edge_fraction"):
+            ReflexConfig(edge_fraction=bad)
