@@ -141,6 +141,14 @@ class LearnerConfig:
     leaves at the next, unclassified, situation (as wide as its module) is nearer to it than the
     winner's own exemplar, so from the next trial on it wins there too and turns the robot
     early. Anchored, the route's winners keep their places (docs/learner.md, "Bridged transitions and anchored routes")."""
+    settle_reclaim: bool = False
+    """When a trial settles its route (settle_factor), each exemplar of no module that one of its
+    own 'rather badly' steps left (§6.3) and that nothing has claimed since is given to the
+    module judged at that step, with that module's width (ours; False = never). Such a step is
+    a route a little worse than its b expected — often a b set by a trial along a slightly
+    different way — and, left as it is, its exemplar hands that place to the reflexes in the
+    next trial, which take the robot off the route the trial has just settled
+    (docs/learner.md, "Reclaimed steps")."""
     reflexes_after: int = 0
     """From the reflexes_after-th decision of a trial on, the reflexes act at every step, whatever
     the network knows (ours; 0 = never, the chapter read literally). Each such step is learned
@@ -204,7 +212,7 @@ class LearnerConfig:
         if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
             raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
         for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars",
-                     "bridge_reflexes", "veto_blocked", "replay_runs"):
+                     "bridge_reflexes", "veto_blocked", "replay_runs", "settle_reclaim"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
         if self.veto_blocked and self.n_inputs != 40:
@@ -284,13 +292,14 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # the robot to the reflexes is judged when they hand it back (same section); a
     # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover"),
     # a move into a lane the sensors show blocked is vetoed ("Vetoed moves"), and the goal
-    # replay judges each module's run as the decision it was ("Replayed runs").
+    # replay judges each module's run as the decision it was ("Replayed runs"); a settling
+    # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps").
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
-        "replay_runs": True,
+        "replay_runs": True, "settle_reclaim": True,
     },
 }
 

@@ -108,6 +108,7 @@ class Controller:
         self._bridge: _Pending | None = None  # bridge_reflexes: a network transition awaiting its end
         self._bridge_z = 0.0                  # z accumulated by it, through the reflex steps
         self._path_anchor: list[tuple[np.ndarray, int]] = []  # settle_anchor: weakly won steps
+        self._path_badly: list[tuple[int, int]] = []  # settle_reclaim: (e_u left by §6.3, module judged)
         self._trial_first_e = 0  # exemplars from this index on were made in the current trial
         # learn() classifies x_next; decide() is then called with the same situation. With few
         # exemplars (the direct path of _near) the distances are kept and only the rows that
@@ -637,7 +638,9 @@ class Controller:
             if cfg.critic_when_badly:
                 self._b[j] += beta * delta                                              # eq. 6.5 (§5.1)
             self._decrease_d(j)
-            self._add_exemplar(p.x, -1, cfg.u_radius)
+            e = self._add_exemplar(p.x, -1, cfg.u_radius)
+            if cfg.settle_reclaim:
+                self._path_badly.append((e, j))
         return opportunity
 
     def _close_step(self, p: _Pending, z: float, delta: float, opportunity: str, b_decided: float) -> Learning:
@@ -666,6 +669,7 @@ class Controller:
             self._settle_path()
         self._trial_b_hat = None
         self._path_anchor.clear()
+        self._path_badly.clear()
         self._path_module.clear()
         self._path_action.clear()
         self._path_z.clear()
@@ -685,6 +689,10 @@ class Controller:
         if total >= kappa * self._trial_b_hat:
             for x, j in self._path_anchor:
                 self._add_exemplar(x, j, float(self._d[j]))
+            for e, j in self._path_badly:
+                if self._ex_module[e] < 0:   # not taken by growth since
+                    self._ex_module[e] = j
+                    self._radius[e] = self._d[j]
             mods = np.unique(np.asarray(self._path_module, dtype=np.int64))
             self._settled[mods] = True
             self._c[mods] = 0
@@ -904,6 +912,7 @@ class Controller:
             "bridge_act": np.zeros(0) if q is None else q.act,
             "anchor_x": np.array([x for x, _ in self._path_anchor], dtype=np.float64).reshape(-1, self._config.n_inputs),
             "anchor_module": np.array([j for _, j in self._path_anchor], dtype=np.int64),
+            "badly": np.array(self._path_badly, dtype=np.int64).reshape(-1, 2),
         }
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
@@ -991,6 +1000,13 @@ class Controller:
                 raise DatasetError(f"learner snapshot {path}: anchor_x has shape {ax.shape}, "
                                    f"expected ({am.shape[0]}, {config.n_inputs})")
             ctl._path_anchor = [(ax[k].copy(), int(am[k])) for k in range(am.shape[0])]
+        if "badly" in arrays:   # absent in snapshots written before settle_reclaim: none waiting
+            bad = np.asarray(arrays["badly"], dtype=np.int64)
+            if bad.ndim != 2 or bad.shape[1] != 2 or (bad.size and not (
+                    (bad[:, 0] >= 0).all() and (bad[:, 0] < ctl._n_e).all()
+                    and (bad[:, 1] >= 0).all() and (bad[:, 1] < ctl._n_m).all())):
+                raise DatasetError(f"learner snapshot {path}: badly has shape {bad.shape} or indices out of range")
+            ctl._path_badly = [(int(e), int(j)) for e, j in bad]
         return ctl
 
 
