@@ -20,6 +20,11 @@ free of traps (the leave rule of Lumelsky and Stepanov's Bug algorithms):
   free; closer but blocked is a new hit point. Having gone round a closed boundary (an
   island), it leaves where that boundary came nearest the goal (Bug1).
 
+Last, a *corner shield* (ours) checks the chosen direction: where one beam sees an obstacle
+near and its neighbour sees nothing, the obstacle's edge lies unseen between them, and a
+direction whose lane holds such an inferred edge point is turned to the nearest one that
+does not (:func:`edge_points`).
+
 A direction's *lane* is the rectangle the disc sweeps in one step along it, lengthened by a
 front margin (so the emergency routine stays quiet after the move) and widened by a side
 margin; it is *free* when no sensed obstacle point lies in it, and *roomy* when none lies in
