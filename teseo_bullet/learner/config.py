@@ -149,6 +149,17 @@ class LearnerConfig:
     different way — and, left as it is, its exemplar hands that place to the reflexes in the
     next trial, which take the robot off the route the trial has just settled
     (docs/learner.md, "Reclaimed steps")."""
+    split_values: float = 0.0
+    """When a trial reaches the goal, a module that won two separate stretches of its path whose
+    returns to the goal differ by more than split_values is split before the replay (ours; 0 =
+    never): the exemplars that won the later stretch, and none of the earlier one's, found a
+    new module with the same prototype, width and b, and the replay judges that stretch as the
+    new module's. One module is one value (§5.1: b_j estimates the reinforcement to come from
+    its situations); growth's overlap test can join two places metres apart whose sensor
+    patterns are alike — the start and the clear stretch north of the desk, both "goal ahead,
+    nothing near" — and then the far place's large positive δ rewards the module every trial,
+    its c never grows and the k_exp switch never explores from the start (docs/learner.md,
+    "Split values")."""
     reflexes_after: int = 0
     """From the reflexes_after-th decision of a trial on, the reflexes act at every step, whatever
     the network knows (ours; 0 = never, the chapter read literally). Each such step is learned
@@ -229,6 +240,9 @@ class LearnerConfig:
         if not (isinstance(self.settle_anchor, (int, float)) and not isinstance(self.settle_anchor, bool)
                 and 0.0 <= self.settle_anchor <= 1.0):
             raise ConfigError(f"learner config: settle_anchor must be a number in [0, 1], got {self.settle_anchor!r}")
+        if not (isinstance(self.split_values, (int, float)) and not isinstance(self.split_values, bool)
+                and math.isfinite(self.split_values) and self.split_values >= 0):
+            raise ConfigError(f"learner config: split_values must be a finite number ≥ 0, got {self.split_values!r}")
         if not (isinstance(self.settle_factor, (int, float)) and not isinstance(self.settle_factor, bool)
                 and math.isfinite(self.settle_factor) and self.settle_factor >= 0):
             raise ConfigError(f"learner config: settle_factor must be a finite number ≥ 0, got {self.settle_factor!r}")
@@ -293,13 +307,14 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover"),
     # a move into a lane the sensors show blocked is vetoed ("Vetoed moves"), and the goal
     # replay judges each module's run as the decision it was ("Replayed runs"); a settling
-    # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps").
+    # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps"), and a
+    # module whose stretches of one path return values 10 apart is split ("Split values").
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
-        "replay_runs": True, "settle_reclaim": True,
+        "replay_runs": True, "settle_reclaim": True, "split_values": 10.0,
     },
 }
 

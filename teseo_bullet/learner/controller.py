@@ -103,6 +103,7 @@ class Controller:
         self._path_action: list[float] = []
         self._path_z: list[float] = []
         self._path_b: list[float] = []   # b_j(t) when decision t was taken (replay_runs)
+        self._path_winner: list[int] = []  # the exemplar that won decision t (−1: a reflex acted)
         self._pending: _Pending | None = None
         self._carry_z = 0.0  # td_mode 'module': z accumulated while the same module continues
         self._bridge: _Pending | None = None  # bridge_reflexes: a network transition awaiting its end
@@ -653,6 +654,7 @@ class Controller:
         self._path_action.append(p.action_deg)
         self._path_z.append(z)
         self._path_b.append(b_decided)
+        self._path_winner.append(int(p.members[self._most_active(p.act)]) if p.act.size else -1)
         self._pending = None
         return Learning(td_error=delta, opportunity=opportunity, b_value=float(self._b[j]), module=j)
 
@@ -665,6 +667,8 @@ class Controller:
                 self._close_bridge(0.0, None)
             self._bridge, self._bridge_z = None, 0.0
         if reached:
+            if self._config.split_values > 0.0:
+                self._split_values()
             self._replay()
             self._settle_path()
         self._trial_b_hat = None
@@ -674,6 +678,7 @@ class Controller:
         self._path_action.clear()
         self._path_z.clear()
         self._path_b.clear()
+        self._path_winner.clear()
         self._pending = None
         self._carry_z = 0.0
         self._trial_first_e = self._n_e
@@ -733,6 +738,40 @@ class Controller:
             self._b[j] += beta * delta
             v_next = float(self._b[j])
             t -= 1
+
+    def _split_values(self) -> None:
+        """split_values: split off the later stretches of a module whose returns differ from its
+        first stretch's by more than the gap; the path's steps there are relabelled to the new
+        module, so the replay that follows judges them as its own. Settled modules stay whole."""
+        gap = self._config.split_values
+        n = len(self._path_module)
+        to_go = np.cumsum(np.asarray(self._path_z[::-1], dtype=np.float64))[::-1]   # G(t) = Σ_{k ≥ t} z
+        stretches: dict[int, list[tuple[int, int]]] = {}
+        t = 0
+        while t < n:
+            j, u = self._path_module[t], t
+            while u + 1 < n and self._path_module[u + 1] == j:
+                u += 1
+            stretches.setdefault(j, []).append((t, u))
+            t = u + 1
+        for j, runs in stretches.items():
+            if len(runs) < 2 or self._settled[j]:
+                continue
+            ref = to_go[runs[0][0]]
+            alike = {e for a, b in runs if abs(to_go[a] - ref) <= gap for e in self._path_winner[a:b + 1] if e >= 0}
+            for a, b in runs[1:]:
+                if abs(to_go[a] - ref) <= gap:
+                    continue
+                moved = sorted({e for e in self._path_winner[a:b + 1]
+                                if e >= 0 and e not in alike and self._ex_module[e] == j})
+                if not moved:
+                    continue
+                m = self._add_module(float(self._b[j]), int(self._pa[j]))
+                self._d[m] = self._d[j]
+                self._ex_module[np.asarray(moved, dtype=np.int64)] = m
+                for k in range(a, b + 1):
+                    self._path_module[k] = m
+                    self._path_b[k] = float(self._b[j])
 
     def _run_direction(self, first: int, last: int) -> float:
         """replay_runs: the circular mean of the path's actions first..last (degrees); the first
@@ -904,6 +943,7 @@ class Controller:
             "path_action_deg": np.array(self._path_action, dtype=np.float64),
             "path_z": np.array(self._path_z, dtype=np.float64),
             "path_b": np.array(self._path_b, dtype=np.float64),
+            "path_winner": np.array(self._path_winner, dtype=np.int64),
             "pending_x": np.zeros(0) if p is None else p.x,
             "pending_members": np.zeros(0, dtype=np.int64) if p is None else p.members,
             "pending_act": np.zeros(0) if p is None else p.act,
@@ -975,6 +1015,13 @@ class Controller:
                 raise DatasetError(f"learner snapshot {path}: path arrays differ in length")
         else:   # written before replay_runs: the values as saved stand in for those at decision time
             ctl._path_b = [float(ctl._b[j]) for j in ctl._path_module]
+        if "path_winner" in arrays:
+            ctl._path_winner = [int(v) for v in arrays["path_winner"]]
+            if len(ctl._path_winner) != len(ctl._path_module) or any(
+                    not -1 <= e < ctl._n_e for e in ctl._path_winner):
+                raise DatasetError(f"learner snapshot {path}: path_winner differs in length or names no exemplar")
+        else:   # written before split_values: no stretch can be split this trial
+            ctl._path_winner = [-1] * len(ctl._path_module)
         if "settled" in arrays:   # absent in snapshots written before settle_factor: none settled
             try:
                 ctl._set_settled(arrays["settled"], where=f"learner snapshot {path}")
