@@ -654,7 +654,9 @@ class Controller:
         self._path_action.append(p.action_deg)
         self._path_z.append(z)
         self._path_b.append(b_decided)
-        self._path_winner.append(int(p.members[self._most_active(p.act)]) if p.act.size else -1)
+        # split_values only: the exemplar that won (−1 also when the option is off, at no cost)
+        self._path_winner.append(int(p.members[self._most_active(p.act)])
+                                 if p.act.size and self._config.split_values > 0.0 else -1)
         self._pending = None
         return Learning(td_error=delta, opportunity=opportunity, b_value=float(self._b[j]), module=j)
 
