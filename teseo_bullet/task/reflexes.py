@@ -175,6 +175,11 @@ class BoundaryMemory:
     path: list[tuple[float, float]] = field(default_factory=list)
 
 
+def _hits(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(ir_hit, sonar_hit): which readings see something (a reading at its maximum range is no hit)."""
+    return ir_m < sit.ir_max_range_m * (1 - 1e-6), sonar_m < sit.sonar_max_range_m * (1 - 1e-6)
+
+
 def obstacle_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig, radius_m: float) -> np.ndarray:
     """(M, 2) positions, in the goal-aligned robot frame (m from the robot's centre), of the hits.
 
@@ -186,8 +191,7 @@ def obstacle_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig,
     the IR beams) is kept.
     """
     angles = np.deg2rad(np.arange(N_IR) * DIRECTION_STEP_DEG)
-    ir_hit = ir_m < sit.ir_max_range_m * (1 - 1e-6)
-    sonar_hit = sonar_m < sit.sonar_max_range_m * (1 - 1e-6)
+    ir_hit, sonar_hit = _hits(ir_m, sonar_m, sit)
     explained = ir_hit | np.roll(ir_hit, 1) | np.roll(ir_hit, -1)
     sonar_hit &= ~((sonar_m < sit.ir_max_range_m) & explained)
     ranges = np.concatenate([ir_m, sonar_m])
@@ -208,8 +212,7 @@ def edge_points(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig, cfg
     """
     if cfg.edge_near_m <= 0:
         return np.zeros((0, 2))
-    ir_hit = ir_m < sit.ir_max_range_m * (1 - 1e-6)
-    sonar_hit = sonar_m < sit.sonar_max_range_m * (1 - 1e-6)
+    ir_hit, sonar_hit = _hits(ir_m, sonar_m, sit)
     near = np.minimum(np.where(ir_hit, ir_m, np.inf), np.where(sonar_hit, sonar_m, np.inf))
     out = []
     for side in (1, -1):                       # the neighbour counter-clockwise, then clockwise
@@ -412,7 +415,7 @@ class Reflexes:
         if chosen is None:  # boxed in: nothing free anywhere; take the most room
             wanted = 0 if heading is None else direction_index(heading)
             chosen, behaviour = closest_free(free, room, wanted, -mem.side), AVOID_COLLISION
-        shielded = self._shield(chosen, points, ir_m, sonar_m, free)
+        shielded = self._shield(chosen, points, geometry, ir_m, sonar_m, free)
         if shielded != chosen:
             chosen, behaviour = shielded, AVOID_COLLISION
         action = float(DIRECTIONS_DEG[chosen])
@@ -421,8 +424,8 @@ class Reflexes:
         self._stopped = False
         return ReflexProposal(action_deg=action, behaviour=behaviour)
 
-    def _shield(self, chosen: int, points: np.ndarray, ir_m: np.ndarray, sonar_m: np.ndarray,
-                free: np.ndarray) -> int:
+    def _shield(self, chosen: int, points: np.ndarray, geometry: tuple[np.ndarray, np.ndarray] | None,
+                ir_m: np.ndarray, sonar_m: np.ndarray, free: np.ndarray) -> int:
         """The corner shield (``ReflexConfig.edge_near_m``): ``chosen``, or, when its lane without
         margins holds a sensed or an inferred edge point, the nearest direction whose lane is
         clear of both and that is also ``free`` (the reflexes' own lanes, with their margins);
@@ -430,8 +433,11 @@ class Reflexes:
         edges = edge_points(ir_m, sonar_m, self.situation_config, self.config)
         if not len(edges):
             return chosen
+        # The sensed points' lane geometry is the one propose computed; only the edges' is new.
         everything = np.concatenate([points, edges], axis=0) if len(points) else edges
-        along, across = lane_geometry(everything)
+        along, across = lane_geometry(edges)
+        if geometry is not None:
+            along, across = np.concatenate([geometry[0], along]), np.concatenate([geometry[1], across])
         clear, room = free_directions(everything, self._tight, geometry=(along, across))
         if clear[chosen]:
             return chosen
