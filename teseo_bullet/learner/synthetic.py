@@ -10,9 +10,11 @@ would touch an obstacle is stopped (the robot stays put, as after the emergency 
 retraction) and gets z = −3.
 
 The default world is a room with a cup-shaped obstacle open towards the start: heading
-straight for the goal leads into the cup, like the paper's dead end. ``convex_world()`` has
-only convex blocks; with ``SyntheticTask(memory=False)`` the reflexes are memoryless (turn
-left until free), which a memoryless learner can imitate consistently.
+straight for the goal leads into the cup, like the paper's dead end. ``wall_world()`` splits
+the room with a wall whose opening is on the side the reflexes do not take, so their first
+path is three times the shortest one. ``convex_world()`` has only convex blocks; with
+``SyntheticTask(memory=False)`` the reflexes are memoryless (turn left until free), which a
+memoryless learner can imitate consistently.
 
 ``SyntheticWorld.from_world`` flattens a world file (e.g. the office) into rectangles, and
 ``SyntheticTask(reflexes="robot")`` drives the robot's own reflexes
@@ -53,6 +55,17 @@ def _default_boxes() -> tuple[tuple[float, float, float, float], ...]:
 def convex_world() -> SyntheticWorld:
     """A room with two convex blocks and no concave pocket: memoryless reflexes suffice here."""
     return SyntheticWorld(boxes=((3.0, 1.6, 3.6, 4.6), (5.0, 0.0, 5.4, 2.6)))
+
+
+def wall_world() -> SyntheticWorld:
+    """A room split by a wall from its north side down to y = 2.4 m, open to the south of it.
+
+    The goal lies behind the wall. At the wall the Bug reflexes take the left-hand (north) side
+    on a tie, which here is the long way: round the whole west half of the room, 82 steps from
+    the start. The way through the opening is 26 steps (a breadth-first search over the task's
+    own moves), so the learner has the room to cut steps that the cup world does not give it.
+    """
+    return SyntheticWorld(boxes=((4.0, 2.4, 4.3, 6.0),))
 
 
 @dataclass(frozen=True)

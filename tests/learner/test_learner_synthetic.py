@@ -7,9 +7,12 @@ import math
 import numpy as np
 import pytest
 
+import dataclasses
+
 from teseo_bullet.learner import Controller, LearnerConfig
+from teseo_bullet.learner.config import LEARNER_PRESETS
 from teseo_bullet.learner.synthetic import (SyntheticTask, SyntheticWorld, convex_world, ray_box_distances,
-                                            run)
+                                            run, wall_world)
 
 
 def test_ray_box_distances_are_analytic():
@@ -58,7 +61,7 @@ def test_a_step_moves_a_quarter_metre_and_a_blocked_step_stays_with_worst_reinfo
 
 
 def test_reflexes_alone_reach_the_goal_from_everywhere():
-    for world in (SyntheticWorld(), convex_world()):
+    for world in (SyntheticWorld(), convex_world(), wall_world()):
         for sx in np.arange(0.5, 7.6, 1.0):
             for sy in np.arange(0.5, 5.6, 1.0):
                 task = SyntheticTask(SyntheticWorld(boxes=world.boxes, start=(sx, sy)))
@@ -79,8 +82,8 @@ def test_learning_runs_hand_control_from_reflexes_to_the_network_without_getting
 
     What holds: every trial reaches the goal, and the network takes over — the share of
     reflex steps falls by more than half from trial 1 to trials 10–15 — while the trials stay
-    within 1.5× the first one's length. (The issue's target, ≥ 30 % fewer steps, is not met
-    here: see docs/learner.md, "Synthetic task".)
+    within 1.5× the first one's length. (Memoryless reflexes on convex blocks are already
+    near the shortest path, so there is little to cut here; the ≥ 30 % test is the wall world's.)
     """
     steps, reflex = [], []
     for seed in range(10):
@@ -95,6 +98,48 @@ def test_learning_runs_hand_control_from_reflexes_to_the_network_without_getting
     assert share_first > 0.5
     assert share_late < 0.5 * share_first
     assert steps[:, 9:].mean() < 1.5 * steps[:, 0].mean()
+
+
+def test_in_the_wall_world_the_reflexes_go_the_long_way_round():
+    task = SyntheticTask(wall_world())
+    task.reset()
+    ys = []
+    for n in range(1, 301):
+        _, _, reached, info = task.step(task.reflex()[0])
+        assert info["collision"] == 0.0
+        ys.append(task.state.position[1])
+        if reached:
+            break
+    assert reached and n == 82
+    # north along the wall to the room's north side, then round the west half of the room
+    assert max(ys) > 5.4 and min(ys) < 0.6
+
+
+def test_the_learner_cuts_steps_to_goal_by_30_percent_over_ten_seeds():
+    """The issue's learning test: trial 1 against the mean of trials 10–15, averaged over 10 seeds.
+
+    The wall world with the Bug reflexes, learner preset ``ours``. The seed drives the learner's
+    generator and moves the start by up to 0.1 m in x and y (``ours`` has σ = 0, so without a
+    moved start the ten runs would be one). Trial 1 is the reflexes' long way round (77–83
+    steps); the way through the opening is 26.
+    """
+    steps, reached, collisions = [], [], []
+    for seed in range(10):
+        offset = np.random.default_rng(seed).uniform(-0.1, 0.1, 2)
+        world = wall_world()
+        world = dataclasses.replace(world, start=(world.start[0] + offset[0], world.start[1] + offset[1]))
+        ctl = Controller(LearnerConfig(**LEARNER_PRESETS["ours"]), np.random.default_rng(seed))
+        results = run(ctl, 15, task=SyntheticTask(world))
+        steps.append([r.steps for r in results])
+        reached.append([r.reached for r in results])
+        collisions.append([r.collisions for r in results])
+    steps = np.array(steps, float)
+    assert np.all(reached) and not np.any(collisions)
+    assert steps[:, 0].min() >= 75                        # trial 1: the long way, for every seed
+    late = steps[:, 9:].mean(axis=1)
+    assert late.mean() <= 0.70 * steps[:, 0].mean()       # ≥ 30 % fewer steps, seeds averaged
+    assert (late / steps[:, 0]).mean() <= 0.70            # and per seed, averaged
+    assert np.median(steps[:, 14]) <= 45                  # most runs end on the short way
 
 
 def test_a_world_file_flattens_to_its_rectangles():
