@@ -198,6 +198,17 @@ class LearnerConfig:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"learner config: {name} must be a positive finite number, got {value!r}")
 
+        def count(name: str) -> None:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ConfigError(f"learner config: {name} must be an integer ≥ 0, got {value!r}")
+
+        def non_negative(name: str) -> None:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"learner config: {name} must be a finite number ≥ 0, got {value!r}")
+
         def rate(name: str) -> None:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 <= value <= 1):
@@ -218,10 +229,8 @@ class LearnerConfig:
         if not (isinstance(self.sigma_per_c_deg, (int, float)) and math.isfinite(self.sigma_per_c_deg)
                 and self.sigma_per_c_deg >= 0):
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
-        if isinstance(self.reflexes_after, bool) or not isinstance(self.reflexes_after, int) or self.reflexes_after < 0:
-            raise ConfigError(f"learner config: reflexes_after must be an integer ≥ 0, got {self.reflexes_after!r}")
-        if isinstance(self.stuck_c, bool) or not isinstance(self.stuck_c, int) or self.stuck_c < 0:
-            raise ConfigError(f"learner config: stuck_c must be an integer ≥ 0, got {self.stuck_c!r}")
+        for name in ("reflexes_after", "stuck_c"):
+            count(name)
         for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars",
                      "bridge_reflexes", "veto_blocked", "replay_runs", "settle_reclaim"):
             if not isinstance(getattr(self, name), bool):
@@ -240,12 +249,8 @@ class LearnerConfig:
         if not (isinstance(self.settle_anchor, (int, float)) and not isinstance(self.settle_anchor, bool)
                 and 0.0 <= self.settle_anchor <= 1.0):
             raise ConfigError(f"learner config: settle_anchor must be a number in [0, 1], got {self.settle_anchor!r}")
-        if not (isinstance(self.split_values, (int, float)) and not isinstance(self.split_values, bool)
-                and math.isfinite(self.split_values) and self.split_values >= 0):
-            raise ConfigError(f"learner config: split_values must be a finite number ≥ 0, got {self.split_values!r}")
-        if not (isinstance(self.settle_factor, (int, float)) and not isinstance(self.settle_factor, bool)
-                and math.isfinite(self.settle_factor) and self.settle_factor >= 0):
-            raise ConfigError(f"learner config: settle_factor must be a finite number ≥ 0, got {self.settle_factor!r}")
+        for name in ("split_values", "settle_factor"):
+            non_negative(name)
         if self.unassigned_radius is not None:
             positive("unassigned_radius")
         if self.d_max is not None and not (isinstance(self.d_max, (int, float)) and self.d_max >= self.k_d):
