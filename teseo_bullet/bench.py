@@ -1,4 +1,4 @@
-"""``teseo-bullet bench sim|learner``: speed figures quoted in the README (never asserted by tests)."""
+"""``teseo-bullet bench sim|learner|reflexes``: speed figures quoted in the README (never asserted by tests)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import importlib
 _TARGETS = {
     "sim": "teseo_bullet.sim.bench",
     "learner": "teseo_bullet.learner.bench",
+    "reflexes": "teseo_bullet.envs.bench",
 }
 
 

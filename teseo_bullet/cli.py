@@ -29,7 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "trial": ("teseo_bullet.envs.cli", "drive one reflex-only trial in a world; print its outcome and plot it"),
     "world": ("teseo_bullet.world_cli", "check a world file, draw its map, export it as GLB"),
     "snapshot": ("teseo_bullet.sim.cli", "render a headless 3-D picture of the robot in a world"),
-    "bench": ("teseo_bullet.bench", "benchmarks: 'bench sim' (decision steps/s) and 'bench learner' (µs per decision)"),
+    "bench": ("teseo_bullet.bench", "benchmarks: 'bench sim' (decision steps/s), 'bench learner' (µs per decision), 'bench reflexes' (reflex quality)"),
 }
 
 

@@ -23,7 +23,7 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dic
     xy = [(info["x"], info["y"])]
     behaviours: list[str] = []
     total = 0.0
-    collisions = emergencies = steps = 0
+    collisions = emergencies = steps = run = longest = 0
     reached = bool(info["reached"])
     while not reached and steps < max_steps:
         behaviours.append(info["reflex"])
@@ -32,6 +32,8 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dic
         total += z
         collisions += bool(info["collision"])
         emergencies += bool(info["emergency"])
+        run = run + 1 if info["emergency"] else 0
+        longest = max(longest, run)
         xy.append((info["x"], info["y"]))
         reached = bool(terminated)
     import numpy as np
@@ -39,7 +41,7 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dic
     pts = np.asarray(xy)
     return {
         "reached": reached, "steps": steps, "total_reinforcement": total, "collisions": collisions,
-        "emergencies": emergencies, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
+        "emergencies": emergencies, "longest_emergency_run": longest, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
         "behaviours": Counter(behaviours), "xy": pts, "behaviour_per_step": behaviours,
     }
 

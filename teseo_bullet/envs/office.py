@@ -239,6 +239,18 @@ class OfficeEnv(gym.Env):
         dx, dy = self._goal[0] - p.x, self._goal[1] - p.y
         return math.hypot(dx, dy), math.atan2(dy, dx)
 
+    def _contact_directions(self, bumpers: int) -> tuple[float, ...]:
+        """The pressed bumper arcs' directions, degrees relative to the odometric goal direction.
+
+        The base does not turn (only the steer and the turret do), so arc k always faces
+        world angle k · 360° / arcs.
+        """
+        if not bumpers:
+            return ()
+        n = self.config.sim.sensing.bumper_arcs
+        _, bearing = self._goal_vector()
+        return tuple(math.degrees(wrap_angle(2.0 * math.pi * k / n - bearing)) for k in range(n) if bumpers >> k & 1)
+
     def _odometric_turret(self) -> float:
         # The turret encoder is read relative to the steer: the odometric heading error
         # applies to both alike.
@@ -332,7 +344,10 @@ class OfficeEnv(gym.Env):
         turret_delta = wrap_angle(turret_target - self._odometric_turret())
         outcome = self._sim.move(steer_delta, turret_delta, s)
         self._odometry.update(steer_delta, outcome.distance)
-        self._reflexes.note_action(alpha_deg, stopped=bool(outcome.collision or outcome.emergency))
+        after = self._odometry.pose
+        self._reflexes.note_action(alpha_deg, stopped=bool(outcome.collision or outcome.emergency),
+                                   contacts_deg=self._contact_directions(outcome.bumpers),
+                                   moved_m=math.hypot(after.x - odo.x, after.y - odo.y))
         if outcome.distance != s:
             # The move was cut short: turn the turret the rest of the way so that sensor 0
             # faces the goal again (turning in place sweeps no new space, SPEC §3).

@@ -37,7 +37,8 @@ def _heuristic_action(readings, pose, turret: float, goal: tuple[float, float], 
     return float(steer), float(turn)
 
 
-def _cpu_name() -> str:
+def cpu_name() -> str:
+    """The processor's model name (Linux), or what the platform module knows."""
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as f:
             for line in f:
@@ -108,7 +109,7 @@ def main(args: argparse.Namespace) -> int:
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     n = args.steps
     print(f"teseo-bullet bench sim: world {world.name!r}, {n} decision steps (sense + move 0.25 m), default settings")
-    print(f"  machine                     {_cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
+    print(f"  machine                     {cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
           f"pybullet {pybullet_version()}")
     print(f"  decision steps per second   {n / wall:8.1f}  (wall clock; {n / cpu:.1f} per second of this process's CPU time,"
           " which other load on the machine does not inflate)")

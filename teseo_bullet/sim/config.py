@@ -114,6 +114,16 @@ class MotionConfig:
     # A pressed bumper arc stops a move only if its centre is less than this off the travel
     # direction; a contact behind or beside never stops a move away from it (ours; 180 = every arc).
     bumper_stop_half_angle_deg: float = 90.0
+    # A facing reading under the safety distance stops a move only if the move brings it
+    # nearer: it must have fallen by more than this since the move began (ours). Moving along
+    # or away from something already within the safety distance is never stopped by it;
+    # 0 < tolerance keeps ray round-off from tripping a parallel move. None: any facing
+    # reading under the safety distance stops the move (the literal rule).
+    approach_tolerance: float | None = 0.002
+    # Before a move starts, the approach rule reads the facing rays from this far ahead along
+    # the travel direction: a move into something already nearer than the safety distance is
+    # refused before it begins, a move along or away from it is not (ours).
+    approach_probe: float = 0.01
     max_retract: float = 0.25  # m, the most the emergency routine backs off in one step (ours, SPEC §3)
     retract_margin: float = 0.02  # m retracted past the safety distance, so the robot ends clear (ours)
     minor_axis_force: float = 0.05  # force floor of the lesser prismatic axis, fraction of the major (ours)
@@ -131,6 +141,9 @@ class MotionConfig:
         _check(n, "safety_distance", self.safety_distance, 0.0, lo_open=True)
         _check(n, "front_half_angle_deg", self.front_half_angle_deg, 0.0, 180.0)
         _check(n, "bumper_stop_half_angle_deg", self.bumper_stop_half_angle_deg, 0.0, 180.0, lo_open=True)
+        if self.approach_tolerance is not None:
+            _check(n, "approach_tolerance", self.approach_tolerance, 0.0, self.safety_distance)
+        _check(n, "approach_probe", self.approach_probe, 0.0, self.safety_distance, lo_open=True)
         _check(n, "max_retract", self.max_retract, 0.0)
         _check(n, "retract_margin", self.retract_margin, 0.0)
         _check(n, "minor_axis_force", self.minor_axis_force, 0.0, 1.0, lo_open=True)

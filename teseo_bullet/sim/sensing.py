@@ -215,19 +215,21 @@ class GuardRays:
         """Rays per check."""
         return len(self.starts)
 
-    def nearest(self, ray_test_batch: RayTestBatch, x: float, y: float) -> float:
-        """Nearest reading (m) of the facing sensors, as their own reduction would give it; inf if none."""
+    def readings(self, ray_test_batch: RayTestBatch, x: float, y: float) -> list[float]:
+        """Each facing ray's reading (m), as its sensor would give it; inf where it reads nothing."""
         if not self.starts:
-            return float("inf")
+            return []
         results = ray_test_batch([(x + a, y + b, z) for a, b, z in self.starts],
                                  [(x + a, y + b, z) for a, b, z in self.ends],
                                  collisionFilterMask=RAY_GROUP)
-        best = float("inf")
+        out = []
         for r, begin, length, sonar, (ux, uy) in zip(results, self.begin, self.length, self.is_sonar, self.unit, strict=True):
-            if r[0] < 0:
-                continue
-            d = begin + r[2] * length
+            d = float("inf") if r[0] < 0 else begin + r[2] * length
             if sonar and (d < self.sonar_min or -(ux * r[4][0] + uy * r[4][1]) < self.cos_max):
-                continue  # a sonar neither reads under its minimum range nor hears a specular loss
-            best = min(best, d)
-        return best
+                d = float("inf")  # a sonar neither reads under its minimum range nor hears a specular loss
+            out.append(d)
+        return out
+
+    def nearest(self, ray_test_batch: RayTestBatch, x: float, y: float) -> float:
+        """Nearest reading (m) of the facing sensors, as their own reduction would give it; inf if none."""
+        return min(self.readings(ray_test_batch, x, y), default=float("inf"))

@@ -338,7 +338,8 @@ class Simulation:
         n_brake = math.ceil(v_top / (a * self._dt)) + 2  # + 2: let the motor settle to rest
         return n_drive, n_brake
 
-    def _run(self, ux: float, uy: float, d: float, guard: sensing.GuardRays) -> tuple[bool, int]:
+    def _run(self, ux: float, uy: float, d: float, guard: sensing.GuardRays,
+             baseline: list[float] | None) -> tuple[bool, int]:
         """Drive ``d`` m along (ux, uy) in physics, with the emergency checks of ``guard`` (that direction's).
 
         Returns (stopped by a check, OR of the bumper masks seen at the checks). A stopped
@@ -348,7 +349,9 @@ class Simulation:
         fx, fy = self._forces(ux, uy)
         n_drive, n_brake = self._profile(d, v)
         check_every = self.config.motion.check_substeps
-        tripped, bumpers, _ = self._check(guard)
+        # Before moving, with the approach rule, the readings are those of a point just ahead:
+        # a move that would at once bring a reading under the safety distance nearer never starts.
+        tripped, bumpers, _ = self._check(guard, baseline, ahead=(ux, uy))
         if tripped:
             return True, bumpers
         since_check = 0
@@ -361,7 +364,7 @@ class Simulation:
                 since_check += k
                 if since_check == check_every:
                     since_check = 0
-                    tripped, mask, _ = self._check(guard)
+                    tripped, mask, _ = self._check(guard, baseline)
                     bumpers |= mask
                     if tripped:
                         return True, bumpers
@@ -385,19 +388,43 @@ class Simulation:
         return sensing.GuardRays(self._guard_plan.select(self._facing(direction, turret)), turret, self._n_ir,
                                  self.config.sensing, stop_arcs)
 
-    def _check(self, guard: sensing.GuardRays) -> tuple[bool, int, float]:
-        """The emergency check: (trip?, bumper mask, nearest facing reading in m, 0 for a facing contact).
+    def _baseline(self, guard: sensing.GuardRays) -> list[float] | None:
+        """The facing rays' readings where a move begins, which the approach rule compares with."""
+        if self.config.motion.approach_tolerance is None:
+            return None
+        (x, _, _, _), (y, _, _, _) = self._engine.getJointStates(self.robot.body, [self._jx, self._jy])
+        return guard.readings(self._engine.rayTestBatch, x, y)
+
+    def _check(self, guard: sensing.GuardRays, baseline: list[float] | None,
+               ahead: tuple[float, float] | None = None) -> tuple[bool, int, float]:
+        """The emergency check: (trip?, bumper mask, how far to retract to be clear, m).
 
         Every pressed arc is reported in the mask, but only an arc facing the travel
         direction trips the check: a contact behind or beside the robot must not stop it
-        moving away (SPEC §3: the bumper "fires" for the move it would obstruct).
+        moving away (SPEC §3: the bumper "fires" for the move it would obstruct). A facing
+        reading under the safety distance trips it when the move has brought it nearer than
+        it was in ``baseline`` (the approach rule, ``MotionConfig.approach_tolerance``); with
+        no baseline, whenever it is under the safety distance. ``ahead``, a unit travel
+        direction, reads the rays from ``MotionConfig.approach_probe`` further along it (the
+        check before a move starts). To be clear, a tripping ray must be back at the safety
+        distance plus the margin, or where it began if nearer.
         """
+        m = self.config.motion
+        clear = m.safety_distance + m.retract_margin
         (x, _, _, _), (y, _, _, _) = self._engine.getJointStates(self.robot.body, [self._jx, self._jy])
         mask = self._bumpers(x, y)
         if mask & guard.stop_arcs:
-            return True, mask, 0.0
-        nearest = guard.nearest(self._engine.rayTestBatch, x, y)
-        return (nearest < self.config.motion.safety_distance), mask, nearest
+            return True, mask, clear
+        if ahead is not None and baseline is not None:
+            x, y = x + m.approach_probe * ahead[0], y + m.approach_probe * ahead[1]
+        readings = guard.readings(self._engine.rayTestBatch, x, y)
+        if baseline is None:
+            nearest = min(readings, default=math.inf)
+            return (nearest < m.safety_distance), mask, clear - nearest
+        tol = m.approach_tolerance
+        short = [min(clear, b) - d for d, b in zip(readings, baseline, strict=True)
+                 if d < m.safety_distance and d < b - tol]
+        return bool(short), mask, max(short, default=0.0)
 
     def _brake(self, ux: float, uy: float) -> None:
         """Brake to rest at the acceleration limit (the motors already push that hard at most)."""
@@ -418,22 +445,23 @@ class Simulation:
         ux, uy = math.cos(direction), math.sin(direction)
         turret = self.turret_angle()
         guard = self._guard(direction, turret)
-        emergency, bumpers = self._run(ux, uy, abs(distance), guard)
+        baseline = self._baseline(guard)
+        emergency, bumpers = self._run(ux, uy, abs(distance), guard, baseline)
         if not emergency:
             return False, bumpers
         self._brake(ux, uy)
         back = self._guard(direction + math.pi, turret)
         retracted = 0.0
         for _ in range(4):  # retract until clear, in at most a few moves
-            tripped, mask, nearest = self._check(guard)
+            tripped, mask, short = self._check(guard, baseline)
             bumpers |= mask
             if not tripped:
                 break
-            step = min(m.safety_distance + m.retract_margin - nearest, m.max_retract - retracted)
+            step = min(short, m.max_retract - retracted)
             if step < 1e-3:
                 break
             x0, y0, _ = self._xy_turret()
-            blocked, mask = self._run(-ux, -uy, step, back)
+            blocked, mask = self._run(-ux, -uy, step, back, self._baseline(back))
             bumpers |= mask
             if blocked:
                 self._brake(-ux, -uy)

@@ -113,6 +113,15 @@ class ReflexConfig:
         edge_gap_m: see ``edge_near_m`` (ours: 0.15 m).
         edge_fraction: see ``edge_near_m``; in (0, 1] (ours: 0.5, halfway, as the edge is
             equally likely anywhere between the beams).
+        felt_memory_steps: felt obstacles (ours): where a move was stopped, or a bumper was
+            pressed, there is an obstacle the range sensors may not show (a stool below the
+            turret, a gap narrower than the emergency routine allows, a post between the
+            beams); the reflexes remember a point there, dead-reckoned, for this many
+            decisions and treat it as a sensed one (0 turns the memory off; ours: 30).
+        felt_stop_range_m: a stopped move's point lies this far beyond the base along the
+            move's direction, m (ours: 0.15 m, the emergency routine's safety distance).
+        felt_contact_range_m: a pressed bumper arc's point lies this far beyond the base in
+            the arc's direction, m (ours: 0.02 m).
     """
 
     robot_radius_m: float = 0.23
@@ -129,6 +138,9 @@ class ReflexConfig:
     edge_near_m: float = 0.6
     edge_gap_m: float = 0.15
     edge_fraction: float = 0.5
+    felt_memory_steps: int = 30
+    felt_stop_range_m: float = 0.15
+    felt_contact_range_m: float = 0.02
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
@@ -137,6 +149,8 @@ class ReflexConfig:
                 raise ConfigError(f"ReflexConfig.{name} must be a finite number >= 0, got {value!r}")
         if not isinstance(self.loop_min_steps, int) or self.loop_min_steps < 2:
             raise ConfigError(f"ReflexConfig.loop_min_steps must be an integer >= 2, got {self.loop_min_steps!r}")
+        if not isinstance(self.felt_memory_steps, int) or isinstance(self.felt_memory_steps, bool):
+            raise ConfigError(f"ReflexConfig.felt_memory_steps must be an integer >= 0, got {self.felt_memory_steps!r}")
         for name in ("robot_radius_m", "step_m"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"ReflexConfig.{name} must be > 0, got {getattr(self, name)!r}")
@@ -311,22 +325,34 @@ class Reflexes:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the boundary and the heading (trial start)."""
+        """Forget the boundary, the heading and the felt obstacles (trial start)."""
         self.memory = BoundaryMemory()
         self._last_action_deg: float | None = None
         self._last_goal_distance_m: float | None = None
         self._stopped = False
+        self._moved_m: float | None = None
+        self._contacts_deg: tuple[float, ...] = ()
         self._bearing = 0.0  # dead-reckoned bearing of the robot seen from the goal, rad, arbitrary origin
+        self._decisions = 0
+        self._felt: list[tuple[float, float, int]] = []  # goal-centred x, y (m) and the decision that felt it
+        self.felt = np.zeros((0, 2))  # the felt obstacles at the last proposal, in its robot frame (m)
 
-    def note_action(self, action_deg: float, stopped: bool = False) -> None:
+    def note_action(self, action_deg: float, stopped: bool = False, contacts_deg: tuple[float, ...] = (),
+                    moved_m: float | None = None) -> None:
         """Record the action actually taken after the last proposal (relative to that situation's goal).
 
         ``stopped``: the move was cut short (a bumper or the emergency routine): the next
         proposal treats that direction and its two neighbours as blocked, since the obstacle
-        that stopped it may sit between the sensor beams.
+        that stopped it may sit between the sensor beams, and remembers a felt obstacle
+        there. ``contacts_deg``: the directions of the bumper arcs pressed during the move,
+        relative to the goal direction *after* it; each is remembered as a felt obstacle.
+        ``moved_m``: the odometric distance the move covered (default: a whole step, or
+        none when stopped), for dead reckoning.
         """
         self._last_action_deg = float(action_deg)
         self._stopped = bool(stopped)
+        self._contacts_deg = tuple(float(a) for a in contacts_deg)
+        self._moved_m = None if moved_m is None else float(moved_m)
 
     def heading_deg(self, goal_distance_m: float) -> float | None:
         """Estimated direction of the last move, relative to the *current* goal direction.
@@ -350,18 +376,21 @@ class Reflexes:
         if not math.isfinite(d):
             raise ValueError(f"goal distance must be finite, got {goal_distance_m!r}")
         ir_m, sonar_m = ranges_m(x, self.situation_config)
+        heading = self.heading_deg(d)
+        here = self._dead_reckon(d)
+        felt = self.felt = self._felt_points(here, heading)
         points = obstacle_points(ir_m, sonar_m, self.situation_config, cfg.robot_radius_m)
+        if len(felt):
+            points = np.concatenate([points, felt], axis=0)
         geometry = lane_geometry(points) if len(points) else None
         free, room = free_directions(points, cfg, geometry=geometry)
         roomy, _ = free_directions(points, cfg, cfg.comfort_margin_m, geometry)
-        heading = self.heading_deg(d)
         mem = self.memory
         if heading is not None and self._stopped:
             k = direction_index(heading)
             blocked = [(k - 1) % N_DIRECTIONS, k, (k + 1) % N_DIRECTIONS]
             free[blocked] = roomy[blocked] = False
             room[k] = min(room[k], cfg.robot_radius_m)
-        here = self._dead_reckon(d)
 
         if mem.tracking:
             if not mem.looped:
@@ -406,7 +435,7 @@ class Reflexes:
             h = 0.0 if heading is None else heading
             # Hug the boundary while it is near on its side; with nothing near there (a lost
             # boundary), turning 90° a step would spin on the spot, so only bend towards it.
-            start = cfg.sweep_start_deg if self._boundary_near(ir_m, sonar_m, h) else cfg.lost_turn_deg
+            start = cfg.sweep_start_deg if self._boundary_near(ir_m, sonar_m, felt, h) else cfg.lost_turn_deg
             first = direction_index(h + w * start)
             sweep = [(first - w * n) % N_DIRECTIONS for n in range(N_DIRECTIONS)]
             chosen = first_free(sweep, free, roomy, slack=1)
@@ -459,17 +488,48 @@ class Reflexes:
         if self._last_action_deg is not None and self._last_goal_distance_m is not None:
             d0 = self._last_goal_distance_m
             a = self._bearing + math.pi + math.radians(self._last_action_deg)
-            s = 0.0 if self._stopped else self.config.step_m
+            s = self._moved_m if self._moved_m is not None else 0.0 if self._stopped else self.config.step_m
             self._bearing = math.atan2(d0 * math.sin(self._bearing) + s * math.sin(a),
                                        d0 * math.cos(self._bearing) + s * math.cos(a))
         return (d * math.cos(self._bearing), d * math.sin(self._bearing))
 
-    def _boundary_near(self, ir_m: np.ndarray, sonar_m: np.ndarray, heading: float) -> bool:
-        """Whether a sensed obstacle within ``track_range_m`` lies on the tracked side of the heading."""
+    def _boundary_near(self, ir_m: np.ndarray, sonar_m: np.ndarray, felt: np.ndarray, heading: float) -> bool:
+        """Whether a sensed or felt obstacle within ``track_range_m`` lies on the tracked side of the heading."""
         near = (ir_m < self.situation_config.ir_max_range_m * (1 - 1e-6)) | (sonar_m < self.config.track_range_m)
         near &= np.minimum(ir_m, sonar_m) < self.config.track_range_m
-        offset = wrap_deg(np.arange(N_DIRECTIONS) * DIRECTION_STEP_DEG - heading) * self.memory.side
+        angles = np.arange(N_DIRECTIONS) * DIRECTION_STEP_DEG
+        if len(felt):
+            close = np.hypot(felt[:, 0], felt[:, 1]) < self.config.robot_radius_m + self.config.track_range_m
+            angles = np.concatenate([angles, np.degrees(np.arctan2(felt[close, 1], felt[close, 0]))])
+            near = np.concatenate([near, np.ones(int(close.sum()), dtype=bool)])
+        offset = wrap_deg(angles - heading) * self.memory.side
         return bool(np.any(near & (offset > 0.0) & (offset < 180.0)))
+
+    def _felt_points(self, here: tuple[float, float], heading: float | None) -> np.ndarray:
+        """Remember what the last move felt and return every remembered point, (F, 2), in the robot's frame.
+
+        Felt obstacles (``ReflexConfig.felt_memory_steps``, ours) are kept in the same
+        goal-centred, dead-reckoned frame as boundary tracking's path, and forgotten
+        ``felt_memory_steps`` decisions after they were felt.
+        """
+        cfg = self.config
+        self._decisions += 1
+        if cfg.felt_memory_steps <= 0:
+            return np.zeros((0, 2))
+        toward_goal = self._bearing + math.pi  # the goal direction, in the goal-centred frame
+        new = [(a, cfg.robot_radius_m + cfg.felt_contact_range_m) for a in self._contacts_deg]
+        if self._stopped and heading is not None:
+            new.append((heading, cfg.robot_radius_m + cfg.felt_stop_range_m))
+        for a_deg, r in new:
+            a = toward_goal + math.radians(a_deg)
+            self._felt.append((here[0] + r * math.cos(a), here[1] + r * math.sin(a), self._decisions))
+        self._contacts_deg = ()
+        self._felt = [p for p in self._felt if self._decisions - p[2] < cfg.felt_memory_steps]
+        if not self._felt:
+            return np.zeros((0, 2))
+        kept = np.asarray([(p[0], p[1]) for p in self._felt]) - np.asarray(here)
+        c, s = math.cos(toward_goal), math.sin(toward_goal)
+        return np.stack([c * kept[:, 0] + s * kept[:, 1], -s * kept[:, 0] + c * kept[:, 1]], axis=1)
 
     def _choose_side(self, free: np.ndarray, x: np.ndarray) -> int:
         """The side nearer the goal direction: go round by the free direction closest to 0°."""

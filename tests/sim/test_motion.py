@@ -279,3 +279,49 @@ def test_a_bumper_stops_a_move_only_when_its_arc_faces_the_travel_direction() ->
     assert sensing.arcs_facing(1.0, 20, math.pi) == (1 << 20) - 1  # 180 deg: every arc
     with pytest.raises(ConfigError, match="bumper_stop_half_angle_deg"):
         MotionConfig(bumper_stop_half_angle_deg=0.0)
+
+
+# ------------------------------------------------------------------ the approach rule
+# 3 cm from the west wall (x = 0), with the turret's sensors on the travel direction: the IR
+# 45 deg off a move along the wall reads it at 0.14 m, under the 0.15 m safety distance.
+GAP = 0.03
+
+
+@pytest.mark.parametrize("travel_deg", [90.0, -90.0, 45.0, -45.0, 0.0])
+def test_a_move_along_or_away_from_a_near_wall_is_not_stopped_by_it(sim, travel_deg: float) -> None:
+    heading = math.radians(travel_deg)
+    sim.reset(Pose(R + GAP, 2.0, heading), heading)
+    facing = [r for k, r in enumerate(sim.sense(None).ir)
+              if abs((k * 22.5 + 180.0) % 360.0 - 180.0) <= 45.0]
+    if abs(travel_deg) == 90.0:
+        assert min(facing) < 0.15  # along the wall, the literal rule stops this move
+    out = sim.move(0.0, 0.0, 0.25)
+    assert not out.emergency and not out.collision
+    assert out.distance == pytest.approx(0.25, abs=0.003)
+    assert sim.true_pose().x - R == pytest.approx(GAP + 0.25 * math.cos(heading), abs=0.003)
+
+
+@pytest.mark.parametrize("travel_deg", [180.0, 135.0, -135.0, 112.5])
+def test_a_move_towards_a_near_wall_is_refused_before_it_starts(sim, travel_deg: float) -> None:
+    heading = math.radians(travel_deg)
+    sim.reset(Pose(R + GAP, 2.0, heading), heading)
+    out = sim.move(0.0, 0.0, 0.25)
+    assert out.emergency and not out.collision  # stopped by the range check, never touched
+    assert sim.penetration()[0] > 0.0
+    assert sim.true_pose().x - R >= GAP - 0.002  # it did not come nearer
+
+
+def test_the_literal_rule_stops_the_move_along_the_wall() -> None:
+    cfg = SimConfig(motion=MotionConfig(approach_tolerance=None))
+    with Simulation(clutter_room(), cfg) as s:
+        s.reset(Pose(R + GAP, 2.0, math.pi / 2), math.pi / 2)
+        out = s.move(0.0, 0.0, 0.25)
+        assert out.emergency and out.distance < 0.05
+
+
+def test_approaching_from_afar_the_robot_stops_near_the_safety_distance(sim) -> None:
+    # Straight at the west wall from 0.3 m: stopped once inside 0.15 m, retracted to clear.
+    sim.reset(Pose(R + 0.3, 2.0, math.pi), math.pi)
+    out = sim.move(0.0, 0.0, 0.25)
+    assert out.emergency and not out.collision
+    assert 0.15 <= sim.true_pose().x - R <= 0.15 + 0.02 + 0.01

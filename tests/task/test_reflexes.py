@@ -150,7 +150,8 @@ def test_closer_but_blocked_is_a_new_hit_point():
 def test_a_stopped_move_blocks_its_direction_next_time():
     # Open space, but the last move (0°) was stopped: 0° and ±22.5° count as blocked, so the
     # goal direction is a hit point; ±45° tie on room, so the robot turns left (+45°).
-    r = Reflexes()
+    # (Without the felt-obstacle memory, which the next test covers.)
+    r = Reflexes(ReflexConfig(felt_memory_steps=0))
     r.propose(vector(), 5.25)
     r.note_action(0.0, stopped=True)
     p = r.propose(vector(), 5.25)
@@ -269,3 +270,62 @@ def test_edge_fraction_is_validated():
     for bad in (0.0, 1.5):
         with pytest.raises(ConfigError, match="edge_fraction"):
             ReflexConfig(edge_fraction=bad)
+
+
+def _goal_frame(robot, goal, world_point):
+    """A world point in the robot's goal-aligned frame (x towards the goal)."""
+    t = math.atan2(goal[1] - robot[1], goal[0] - robot[0])
+    dx, dy = world_point[0] - robot[0], world_point[1] - robot[1]
+    return (math.cos(t) * dx + math.sin(t) * dy, -math.sin(t) * dx + math.cos(t) * dy)
+
+
+def test_a_stopped_move_is_remembered_as_a_felt_obstacle_where_it_stopped():
+    # Goal at the origin, robot at (5.25, 0). The move at the goal (0°) is stopped where it
+    # began: a felt point 0.23 + 0.15 = 0.38 m ahead, world (4.87, 0). It blocks 0°, ±22.5°
+    # and ±45° (0.38 sin 45° = 0.269 < 0.23 + 0.04), so the robot turns to +67.5° (tie: left).
+    r = Reflexes()
+    r.propose(vector(), 5.25)
+    r.note_action(0.0, stopped=True, moved_m=0.0)
+    p = r.propose(vector(), 5.25)
+    assert (p.action_deg, p.behaviour) == (67.5, AVOID_COLLISION)
+    np.testing.assert_allclose(r.felt, [[0.38, 0.0]], atol=1e-12)
+    # After 0.25 m at 67.5° (world heading 180° + 67.5°), the point stays where it was felt.
+    a = math.radians(180.0 + 67.5)
+    robot = (5.25 + 0.25 * math.cos(a), 0.25 * math.sin(a))
+    r.note_action(67.5, moved_m=0.25)
+    r.propose(vector(), math.hypot(*robot))
+    np.testing.assert_allclose(r.felt, [_goal_frame(robot, (0.0, 0.0), (4.87, 0.0))], atol=1e-9)
+
+
+def test_felt_obstacles_are_forgotten_after_felt_memory_steps():
+    r = Reflexes(ReflexConfig(felt_memory_steps=3))
+    r.propose(vector(), 5.0)
+    r.note_action(0.0, stopped=True, moved_m=0.0)
+    counts = []
+    for _ in range(4):
+        r.propose(vector(), 5.0)
+        counts.append(len(r.felt))
+        r.note_action(180.0, moved_m=0.0)
+    assert counts == [1, 1, 1, 0]
+
+
+def test_a_pressed_bumper_is_remembered_and_steers_away_from_it():
+    # Something invisible (below the sensors) touches the base at -45° (front right) and the
+    # goal lane is blocked by a wall the IR sees: the hit point's turn must not go right,
+    # into the contact; a point 0.25 m off at -45° blocks every lane within 90° of it.
+    wall = {0: 0.3, 1: 0.3, 2: 0.3, 15: 0.3}  # more of it on the left: without memory, turn right
+    without = Reflexes(ReflexConfig(felt_memory_steps=0))
+    without.propose(vector(), 5.0)
+    without.note_action(0.0, contacts_deg=(-45.0,), moved_m=0.25)
+    assert without.propose(vector(ir=wall), 4.75).action_deg < 0  # turns right, into the contact
+    r = Reflexes()
+    r.propose(vector(), 5.0)
+    r.note_action(0.0, contacts_deg=(-45.0,), moved_m=0.25)
+    p = r.propose(vector(ir=wall), 4.75)
+    np.testing.assert_allclose(r.felt, [[0.25 * math.cos(math.radians(-45)), 0.25 * math.sin(math.radians(-45))]])
+    assert p.action_deg > 0 and p.behaviour == AVOID_COLLISION
+
+
+def test_felt_memory_steps_must_be_an_integer():
+    with pytest.raises(Exception, match="felt_memory_steps"):
+        ReflexConfig(felt_memory_steps=2.5)

@@ -1,0 +1,209 @@
+"""Reflex quality over a family of worlds: success, path length against the shortest, contacts.
+
+``teseo-bullet bench reflexes`` drives reflex-only trials (the env's own proposals, as
+``teseo-bullet trial`` does) in generated worlds (``gen:N``) or in named ones, from each
+world's start and from random free starts, and prints what the reflexes must hold (issue
+targets in docs/env.md, "Reflex quality"): the share of trials that reach the goal within the
+step limit, the distribution of (steps × 0.25 m) / shortest path, the trials with a bumper
+contact, the longest run of consecutive emergency stops, the reflexes' own compute time as a
+share of the engine's, and the worst worlds with the command that replays each.
+Figures are measured, never asserted by a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import asdict, dataclass
+from typing import Any
+
+MAX_STEPS = 300  # the env's registered time limit
+
+
+@dataclass(frozen=True)
+class TrialCase:
+    """One reflex-only trial: a world, and a start (0: the world's own; k > 0: random, seed k)."""
+
+    world: str
+    start: int
+
+    @property
+    def replay(self) -> str:
+        """The command that replays this trial."""
+        extra = f" --seed {self.start} --random-start" if self.start else " --seed 0"
+        return f"teseo-bullet trial --world {self.world}{extra}"
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    world: str
+    start: int
+    reached: bool
+    steps: int
+    shortest_m: float
+    ratio: float  # steps × step length / shortest path (inf when not reached)
+    collisions: int  # steps with a bumper pressed
+    emergencies: int
+    longest_emergency_run: int
+    reflex_s: float  # wall time inside Reflexes.propose
+    engine_s: float  # wall time inside PyBullet calls
+
+
+def run_case(case: TrialCase) -> TrialResult:
+    """Drive one reflex-only trial and measure it (in a fresh env: worker processes call this)."""
+    from teseo_bullet.envs.cli import run_trial
+    from teseo_bullet.envs.office import OfficeEnv
+    from teseo_bullet.planning import shortest_path
+    from teseo_bullet.sim.simulation import EngineTimer
+
+    env = OfficeEnv(world=case.world)
+    timer = EngineTimer()
+    env._sim._engine.instrument(timer)
+    reflexes = env._reflexes
+    propose = reflexes.propose
+    spent = [0.0]
+
+    def timed_propose(*a: Any, **k: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return propose(*a, **k)
+        finally:
+            spent[0] += time.perf_counter() - t0
+
+    reflexes.propose = timed_propose  # type: ignore[method-assign]
+    try:
+        rec = run_trial(env, seed=case.start, max_steps=MAX_STEPS, random_start=case.start > 0)
+        start_xy = tuple(rec["xy"][0])
+        shortest = shortest_path(env.world, start_xy, env.world.goal).length
+    finally:
+        env.close()
+    step = env.config.step_m
+    ratio = rec["steps"] * step / shortest if rec["reached"] and shortest > 0 else math.inf
+    return TrialResult(case.world, case.start, bool(rec["reached"]), int(rec["steps"]), float(shortest), float(ratio),
+                       int(rec["collisions"]), int(rec["emergencies"]), int(rec["longest_emergency_run"]),
+                       spent[0], timer.seconds)
+
+
+def run_cases(cases: list[TrialCase], workers: int, progress: bool = True) -> list[TrialResult]:
+    """Every case, in order, on ``workers`` processes (1: in this process)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(cases), desc="reflex trials", unit="trial", disable=not progress, leave=False)
+    out: list[TrialResult] = []
+    try:
+        if workers <= 1:
+            for c in cases:
+                out.append(run_case(c))
+                bar.update()
+        else:
+            import multiprocessing as mp
+
+            with mp.get_context("spawn").Pool(workers) as pool:
+                for r in pool.imap(run_case, cases):
+                    out.append(r)
+                    bar.update()
+    finally:
+        bar.close()
+    return out
+
+
+def cases_for(worlds: list[str], starts: int) -> list[TrialCase]:
+    """Each world's own start, then ``starts − 1`` random starts (seeds 1, 2, …)."""
+    return [TrialCase(w, k) for w in worlds for k in range(starts)]
+
+
+def summary(results: list[TrialResult]) -> dict[str, Any]:
+    """The figures ``bench reflexes`` prints, as numbers."""
+    import numpy as np
+
+    n = len(results)
+    ratios = np.array([r.ratio for r in results if r.reached])
+    reflex, engine = sum(r.reflex_s for r in results), sum(r.engine_s for r in results)
+    steps = sum(r.steps for r in results)
+    return {
+        "trials": n,
+        "reached": sum(r.reached for r in results),
+        "ratio_quantiles": {q: float(np.quantile(ratios, q)) for q in (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)} if len(ratios) else {},
+        "trials_with_contact": sum(r.collisions > 0 for r in results),
+        "longest_emergency_run": max((r.longest_emergency_run for r in results), default=0),
+        "reflex_us_per_decision": 1e6 * reflex / max(1, steps),
+        "reflex_share_of_engine": reflex / engine if engine > 0 else math.nan,
+    }
+
+
+def worst(results: list[TrialResult], k: int = 5) -> list[TrialResult]:
+    """The ``k`` worst trials, one per world: not reached first, then by ratio, then contacts."""
+    by_world: dict[str, TrialResult] = {}
+    key = lambda r: (r.reached, -r.ratio if r.reached else -r.steps, -r.longest_emergency_run, -r.collisions)  # noqa: E731
+    for r in sorted(results, key=key):
+        by_world.setdefault(r.world, r)
+    return list(by_world.values())[:k]
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--worlds", type=int, default=50, metavar="N",
+                        help="generated worlds gen:FIRST .. gen:FIRST+N-1 (default: 50)")
+    parser.add_argument("--first", type=int, default=0, metavar="SEED", help="the first generated world's seed (default: 0)")
+    parser.add_argument("--world", action="append", default=None, metavar="W",
+                        help="bench these worlds instead (repeatable: a built-in name, a .toml path or gen:N)")
+    parser.add_argument("--starts", type=int, default=4, metavar="K",
+                        help="trials per world: its own start, then K-1 random starts (default: 4)")
+    parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes (default: 2)")
+    parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per trial to this CSV file")
+
+
+def main(args: argparse.Namespace) -> int:
+    import os
+    import platform
+    from pathlib import Path
+
+    from teseo_bullet.errors import ConfigError
+    from teseo_bullet.sim.bench import cpu_name, pybullet_version
+    from teseo_bullet.world import load_world
+
+    for name, lo, hi in (("worlds", 1, 10_000), ("starts", 1, 1_000), ("workers", 1, 64), ("first", 0, 2**31 - 1)):
+        v = getattr(args, name)
+        if not lo <= v <= hi:
+            raise ConfigError(f"--{name}: expected an integer in [{lo}, {hi}], got {v}")
+    csv = Path(args.csv) if args.csv else None
+    if csv is not None:
+        if csv.exists():
+            raise ConfigError(f"--csv: {csv} exists; give a new file")
+        if not csv.parent.is_dir():
+            raise ConfigError(f"--csv: {csv.parent} is not a directory")
+    worlds = args.world or [f"gen:{s}" for s in range(args.first, args.first + args.worlds)]
+    for w in worlds:
+        load_world(w)  # every world checked before any trial
+    cases = cases_for(worlds, args.starts)
+    t0 = time.perf_counter()
+    results = run_cases(cases, args.workers)
+    wall = time.perf_counter() - t0
+    s = summary(results)
+    n = s["trials"]
+    print(f"teseo-bullet bench reflexes: {len(worlds)} worlds × {args.starts} starts = {n} reflex-only trials "
+          f"(limit {MAX_STEPS} steps), {wall:.0f} s on {args.workers} workers")
+    print(f"  machine                  {cpu_name()}, {os.cpu_count()} logical CPUs, "
+          f"Python {platform.python_version()}, pybullet {pybullet_version()}")
+    print(f"  reached the goal         {s['reached']}/{n} ({s['reached'] / n:.1%})")
+    q = s["ratio_quantiles"]
+    if q:
+        print("  path / shortest path     min {0:.2f}  25% {1:.2f}  median {2:.2f}  75% {3:.2f}  90% {4:.2f}  max {5:.2f}"
+              .format(*q.values()) + "  (steps × 0.25 m over the planner's shortest path, reached trials)")
+    print(f"  trials with a contact    {s['trials_with_contact']}/{n} ({s['trials_with_contact'] / n:.1%})")
+    print(f"  longest emergency run    {s['longest_emergency_run']} consecutive stops")
+    print(f"  reflexes' compute        {s['reflex_us_per_decision']:.0f} us per decision, "
+          f"{s['reflex_share_of_engine']:.1%} of the time inside PyBullet")
+    print("  worst worlds:")
+    for r in worst(results):
+        outcome = f"{r.ratio:.2f} × shortest" if r.reached else f"not reached in {r.steps} steps"
+        print(f"    {r.world:12s} start {r.start}: {outcome}, {r.collisions} contacts, "
+              f"longest emergency run {r.longest_emergency_run}   → {TrialCase(r.world, r.start).replay}")
+    if csv is not None:
+        import pandas as pd
+
+        tmp = csv.with_name(csv.name + ".tmp")
+        pd.DataFrame([asdict(r) for r in results]).to_csv(tmp, index=False)
+        tmp.replace(csv)
+        print(f"  wrote {csv}")
+    return 0
