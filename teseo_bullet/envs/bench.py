@@ -44,6 +44,7 @@ class TrialResult:
     shortest_m: float
     ratio: float  # steps × step length / shortest path (inf when not reached)
     collisions: int  # steps with a bumper pressed
+    low_collisions: int  # of which the nearest obstacle is lower than the range sensors (felt only by the bumpers)
     emergencies: int
     longest_emergency_run: int
     reflex_s: float  # wall time inside Reflexes.propose
@@ -55,6 +56,7 @@ def run_case(case: TrialCase) -> TrialResult:
     from teseo_bullet.envs.cli import run_trial
     from teseo_bullet.envs.office import OfficeEnv
     from teseo_bullet.planning import shortest_path
+    from teseo_bullet.sim.scene import nearest_obstacle
     from teseo_bullet.sim.simulation import EngineTimer
 
     env = OfficeEnv(world=case.world)
@@ -72,8 +74,17 @@ def run_case(case: TrialCase) -> TrialResult:
             spent[0] += time.perf_counter() - t0
 
     reflexes.propose = timed_propose  # type: ignore[method-assign]
+    geometry = env._sim.robot.geometry
+    sensor_z = min(geometry.ir.z, geometry.sonar.z)
+    heights = {ob.name: ob.height for ob in env.world.obstacles}
+    low = [0]
+
+    def on_step(info: dict[str, Any]) -> None:
+        if info["collision"] and heights.get(nearest_obstacle(env.world, info["x"], info["y"]), math.inf) < sensor_z:
+            low[0] += 1
+
     try:
-        rec = run_trial(env, seed=case.start, max_steps=MAX_STEPS, random_start=case.start > 0)
+        rec = run_trial(env, seed=case.start, max_steps=MAX_STEPS, random_start=case.start > 0, on_step=on_step)
         start_xy = tuple(rec["xy"][0])
         shortest = shortest_path(env.world, start_xy, env.world.goal).length
     finally:
@@ -81,7 +92,7 @@ def run_case(case: TrialCase) -> TrialResult:
     step = env.config.step_m
     ratio = rec["steps"] * step / shortest if rec["reached"] and shortest > 0 else math.inf
     return TrialResult(case.world, case.start, bool(rec["reached"]), int(rec["steps"]), float(shortest), float(ratio),
-                       int(rec["collisions"]), int(rec["emergencies"]), int(rec["longest_emergency_run"]),
+                       int(rec["collisions"]), low[0], int(rec["emergencies"]), int(rec["longest_emergency_run"]),
                        spent[0], timer.seconds)
 
 
@@ -126,6 +137,7 @@ def summary(results: list[TrialResult]) -> dict[str, Any]:
         "reached": sum(r.reached for r in results),
         "ratio_quantiles": {q: float(np.quantile(ratios, q)) for q in (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)} if len(ratios) else {},
         "trials_with_contact": sum(r.collisions > 0 for r in results),
+        "trials_with_seen_contact": sum(r.collisions > r.low_collisions for r in results),
         "longest_emergency_run": max((r.longest_emergency_run for r in results), default=0),
         "reflex_us_per_decision": 1e6 * reflex / max(1, steps),
         "reflex_share_of_engine": reflex / engine if engine > 0 else math.nan,
@@ -190,7 +202,9 @@ def main(args: argparse.Namespace) -> int:
     if q:
         print("  path / shortest path     min {0:.2f}  25% {1:.2f}  median {2:.2f}  75% {3:.2f}  90% {4:.2f}  max {5:.2f}"
               .format(*q.values()) + "  (steps × 0.25 m over the planner's shortest path, reached trials)")
-    print(f"  trials with a contact    {s['trials_with_contact']}/{n} ({s['trials_with_contact'] / n:.1%})")
+    print(f"  trials with a contact    {s['trials_with_contact']}/{n} ({s['trials_with_contact'] / n:.1%}); "
+          f"with something the range sensors see: {s['trials_with_seen_contact']}/{n} "
+          f"({s['trials_with_seen_contact'] / n:.1%})")
     print(f"  longest emergency run    {s['longest_emergency_run']} consecutive stops")
     print(f"  reflexes' compute        {s['reflex_us_per_decision']:.0f} us per decision, "
           f"{s['reflex_share_of_engine']:.1%} of the time inside PyBullet")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
@@ -17,8 +18,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--random-start", action="store_true", help="start from a random free pose in the office")
 
 
-def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dict[str, Any]:
-    """Drive ``env`` with its own reflex proposals until the goal or ``max_steps``; return the record."""
+def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool,
+              on_step: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Drive ``env`` with its own reflex proposals until the goal or ``max_steps``; return the record.
+
+    ``on_step`` is called with each step's info.
+    """
     obs, info = env.reset(seed=seed, options={"random_start": True} if random_start else None)
     xy = [(info["x"], info["y"])]
     behaviours: list[str] = []
@@ -36,6 +41,8 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dic
         longest = max(longest, run)
         xy.append((info["x"], info["y"]))
         reached = bool(terminated)
+        if on_step is not None:
+            on_step(info)
     import numpy as np
 
     pts = np.asarray(xy)
