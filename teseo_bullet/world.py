@@ -244,11 +244,16 @@ def load_world(name_or_path: str | Path) -> World:
     """Load a built-in world by name (e.g. ``"office"``) or a world file by path.
 
     A string without a path separator and without the ``.toml`` suffix names a built-in
-    world; anything else is a path. Raises :class:`WorldError` for any problem.
+    world, ``"gen:N"`` the generated world of seed N (:mod:`teseo_bullet.worldgen`); anything
+    else is a path. Raises :class:`WorldError` for any problem.
     """
     from teseo_bullet._resources import builtin_worlds, worlds_dir
 
     text = str(name_or_path)
+    if isinstance(name_or_path, str) and text.startswith("gen:"):
+        from teseo_bullet.worldgen import load_generated
+
+        return load_generated(text)
     if isinstance(name_or_path, str) and not text.endswith(".toml") and "/" not in text and "\\" not in text:
         path = worlds_dir() / f"{text}.toml"
         if not path.is_file():

@@ -12,7 +12,8 @@ from teseo_bullet.errors import TeseoError
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     parser.add_argument("world", nargs="?", default="office", metavar="NAME_OR_PATH",
-                        help="a built-in world name or a .toml world file (default: office)")
+                        help="a built-in world name, gen:N (the generated world of seed N), a .toml world file "
+                             "(default: office), or 'generate' to write a generated world file")
     parser.add_argument("--map", metavar="PNG", type=Path, help="write a top-down map with the shortest path")
     parser.add_argument("--glb", metavar="FILE", type=Path, help="write the world as a binary glTF (GLB) scene")
     parser.add_argument("--list", action="store_true", help="list the built-in worlds and exit")
@@ -21,6 +22,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-radius", type=float, default=None, metavar="M",
                         help="robot radius for the shortest path (default 0.23 m)")
     parser.add_argument("--cell", type=float, default=0.05, metavar="M", help="planner grid step (default 0.05 m)")
+    gen = parser.add_argument_group("world generate", "teseo-bullet world generate --seed N [--out FILE]")
+    gen.add_argument("--seed", type=int, default=None, metavar="N", help="seed of the generated world (an integer >= 0)")
+    gen.add_argument("--out", type=Path, default=None, metavar="FILE",
+                     help="write the world file here (refused if it exists; default: print it)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -31,6 +36,10 @@ def main(args: argparse.Namespace) -> int:
     from teseo_bullet.planning import NoPathError, shortest_path
     from teseo_bullet.world import ROBOT_RADIUS, load_world
 
+    if args.world == "generate":
+        return _generate(args)
+    if args.seed is not None or args.out is not None:
+        raise TeseoError("--seed and --out belong to 'teseo-bullet world generate --seed N [--out FILE]'")
     if args.list:
         for name in builtin_worlds():
             w = load_world(name)
@@ -82,3 +91,38 @@ def _write(path: Path, writer) -> None:  # noqa: ANN001 - a callable taking the 
     if not path.parent.exists():
         raise TeseoError(f"{path}: the folder {path.parent} does not exist")
     writer(path)
+
+
+def _generate(args: argparse.Namespace) -> int:
+    """``world generate``: print the generated world file of ``--seed``, or write it to ``--out``."""
+    import os
+    import sys
+    import tempfile
+
+    from teseo_bullet.worldgen import generate_toml
+
+    if args.seed is None or args.seed < 0:
+        raise TeseoError("generate: --seed N is required, with N an integer >= 0"
+                         + (f" (got {args.seed})" if args.seed is not None else ""))
+    if args.out is not None and (args.out.exists() or args.out.is_symlink()):
+        raise TeseoError(f"{args.out}: already exists; nothing written (remove it or choose another --out)")
+    text = generate_toml(args.seed)
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    folder = args.out.parent
+    if not folder.is_dir():
+        raise TeseoError(f"{args.out}: the folder {folder} does not exist")
+    # atomically: a temporary file in the same folder, then a hard link that refuses to clobber
+    fd, tmp = tempfile.mkstemp(prefix=f".{args.out.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        try:
+            os.link(tmp, args.out)
+        except FileExistsError:
+            raise TeseoError(f"{args.out}: already exists; nothing written (remove it or choose another --out)") from None
+    finally:
+        os.unlink(tmp)
+    print(f"world      gen-{args.seed} -> {args.out}")
+    return 0
