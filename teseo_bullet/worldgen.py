@@ -160,16 +160,21 @@ def _rect_box(name: str, kind: str, x0: float, y0: float, x1: float, y1: float) 
 
 
 def _bbox(ob: Obstacle) -> tuple[float, float, float, float]:
-    if ob.shape == "cylinder":
-        r = 0.5 * ob.size[0]
-        return (ob.center[0] - r, ob.center[1] - r, ob.center[0] + r, ob.center[1] + r)
+    if ob.shape == "cylinder" or ob.yaw == 0.0:
+        hx, hy = 0.5 * ob.size[0], 0.5 * ob.size[1]
+        return (ob.center[0] - hx, ob.center[1] - hy, ob.center[0] + hx, ob.center[1] + hy)
     fp = ob.footprint()
     return (float(fp[:, 0].min()), float(fp[:, 1].min()), float(fp[:, 0].max()), float(fp[:, 1].max()))
 
 
 def _group_bbox(parts: list[Obstacle]) -> tuple[float, float, float, float]:
-    boxes = np.array([_bbox(p) for p in parts])
-    return (boxes[:, 0].min(), boxes[:, 1].min(), boxes[:, 2].max(), boxes[:, 3].max())
+    boxes = [_bbox(p) for p in parts]
+    return (min(b[0] for b in boxes), min(b[1] for b in boxes), max(b[2] for b in boxes), max(b[3] for b in boxes))
+
+
+def _bbox_gap(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    """A lower bound (m) of the gap between two obstacles, from their bounding boxes."""
+    return max(b[0] - a[2], a[0] - b[2], b[1] - a[3], a[1] - b[3])
 
 
 def _moved(parts: list[Obstacle], dx: float, dy: float) -> list[Obstacle]:
@@ -217,15 +222,20 @@ def piece_of(name: str) -> str:
 def narrow_gaps(world: World, gap_range: tuple[float, float] = GeneratorConfig.narrow_gap) -> list[tuple[str, str, float]]:
     """(name, name, gap) of every pair of obstacles, one of them furniture or a box of a piece,
     whose free distance lies in ``gap_range`` (the traps for a naive boundary follower)."""
+    return _narrow_pairs(world.obstacles, gap_range)
+
+
+def _narrow_pairs(obs: tuple[Obstacle, ...] | list[Obstacle], gap_range: tuple[float, float]) -> list[tuple[str, str, float]]:
     lo, hi = gap_range
-    obs = world.obstacles
+    boxes = [_bbox(ob) for ob in obs]
     out = []
     for i, a in enumerate(obs):
         pa = piece_of(a.name)
-        for b in obs[i + 1:]:
+        for j in range(i + 1, len(obs)):
+            b = obs[j]
             pb = piece_of(b.name)
-            if not (pa or pb) or pa == pb:
-                continue  # wall against wall, or two parts of one group
+            if not (pa or pb) or pa == pb or _bbox_gap(boxes[i], boxes[j]) > hi:
+                continue  # wall against wall, two parts of one group, or far apart
             g = obstacle_gap(a, b)
             if lo <= g <= hi:
                 out.append((a.name, b.name, round(g, 3)))
@@ -254,11 +264,30 @@ class _Layout:
     extra: dict[str, int] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class _Traits:
+    """What a world holds, drawn once per seed: the redraws of a rejected world keep it, so
+    that the family's fractions (second rooms, pockets, ...) are the configured ones."""
+
+    room2: bool
+    pocket: bool
+    low: int  # obstacles lower than the sensors
+    narrow: int  # pieces set at a narrow gap on purpose
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, cfg: GeneratorConfig) -> _Traits:
+        room2 = bool(rng.random() < cfg.room2_probability)
+        pocket = bool(rng.random() < cfg.pocket_probability)
+        low = int(rng.integers(1, 3)) if rng.random() < cfg.low_obstacle_probability else 0
+        narrow = int(rng.integers(1, 3)) if rng.random() < cfg.narrow_gap_probability else 0
+        return cls(room2, pocket, low, narrow)
+
+
 def _uniform(rng: np.random.Generator, r: tuple[float, float]) -> float:
     return float(rng.uniform(r[0], r[1]))
 
 
-def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig) -> _Layout | None:
+def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig, traits: _Traits) -> _Layout | None:
     """Draw one world (canonical frame), or None when a stage could not be satisfied."""
     t = cfg.wall_thickness
     A = _even(_uniform(rng, cfg.office_length))
@@ -274,7 +303,7 @@ def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig) -> _Layout | No
     heading = round(float(rng.uniform(-180.0, 180.0)), 1)
     y_in = _even(B + t)  # the inner face of the far side's south wall (= the office's north wall)
     want = cfg.min_goal_distance + 0.01  # a centimetre of slack over the rounding
-    if rng.random() < cfg.room2_probability:
+    if traits.room2:
         beyond = "room2"
         length = _even(_uniform(rng, cfg.room2_length))
         depth = _even(_uniform(rng, cfg.room2_depth))
@@ -338,8 +367,8 @@ def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig) -> _Layout | No
                "probe": (_mm(min(0.0, x0)), 0.0, _mm(max(A, x1)), y1)}
     lay = _Layout(A=A, B=B, obstacles=obs, start=(sx, sy, heading), goal=goal, regions=regions,
                   beyond=beyond, beyond_size=(_mm(x1 - x0), depth))
-    _furnish(rng, cfg, lay, door=(d0, d1))
-    if lay.pieces < cfg.pieces[0]:
+    _furnish(rng, cfg, lay, traits, door=(d0, d1))
+    if lay.pieces < cfg.pieces[0] or lay.pocket != traits.pocket or (traits.low and not lay.low):
         return None
     lay.mirror = bool(rng.random() < 0.5)
     lay.turns = int(rng.integers(0, 4))
@@ -431,22 +460,19 @@ def _transform(ob: Obstacle, turns: int, mirror: bool) -> Obstacle:
                                yaw=math.radians(round(yaw_deg, 1)) if ob.shape == "box" else 0.0)
 
 
-def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, door: tuple[float, float]) -> None:
+def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, traits: _Traits,
+             door: tuple[float, float]) -> None:
     """Place the office's pieces (rejection sampling, at most ``piece_attempts`` draws each)."""
     A, B = lay.A, lay.B
     d0, d1 = door
     zones = [_rect_box("zone_door", "wall", max(0.0, d0 - 0.3), B - 1.0, min(A, d1 + 0.3), B)]
     placed: list[list[Obstacle]] = []
     n = int(rng.integers(cfg.pieces[0], cfg.pieces[1] + 1))
-    n_low = int(rng.integers(1, 3)) if rng.random() < cfg.low_obstacle_probability else 0
-    n_low = min(n_low, n - 1)
-    pocket = rng.random() < cfg.pocket_probability
-    n_narrow = int(rng.integers(1, 3)) if rng.random() < cfg.narrow_gap_probability else 0
+    n_low, pocket, n_narrow = min(traits.low, n - 1), traits.pocket, traits.narrow
     # n pieces; when they are few, the pocket comes first, then the low ones, then the narrow gaps
     special = ((["pocket"] if pocket else []) + ["low"] * n_low + ["narrow"] * n_narrow)[:n]
-    # placed in this order: the low obstacles last, in the space the others left
-    plan = [k for k in special if k != "low"] + ["ordinary"] * (n - len(special)) + [k for k in special if k == "low"]
-    start = np.array([lay.start[:2]])
+    plan = [k for k in special if k != "low"] + [k for k in special if k == "low"] + ["ordinary"] * (n - len(special))
+    start = (lay.start[0], lay.start[1])
     r_start = cfg.robot_radius + cfg.start_clearance
     for what in plan:
         p = f"p{len(placed) + 1}"
@@ -455,6 +481,9 @@ def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, door:
                 parts, zone = _pocket(rng, cfg, p, lay)
             else:
                 parts, zone = _ordinary(rng, cfg, p, what, lay, placed), None
+            parts = _snapped(parts, A, B, cfg)
+            if what == "pocket" and parts and not _line_enters(parts, lay.start[:2], lay.goal):
+                continue  # moved flush against a wall, the pocket left the line to the goal
             if parts and _fits(parts, placed, zones, start, r_start, A, B, cfg):
                 placed.append(parts)
                 if zone is not None:
@@ -553,7 +582,11 @@ def _pocket(rng: np.random.Generator, cfg: GeneratorConfig, p: str,
     vx, vy = -uy, ux
     w_in, d_in = rng.uniform(1.0, 1.4), rng.uniform(0.8, 1.3)
     arm, back = rng.uniform(0.35, 0.5), rng.uniform(0.5, 0.7)
-    m = rng.uniform(0.9, 2.5)  # distance from the start to the mouth's centre along the line
+    # the mouth's centre lies on the line, between 0.9 m from the start and the office's far side
+    c, s_ = math.cos(theta), math.sin(theta)
+    exits = [(lay.A - sx) / c if c > 1e-9 else -sx / c if c < -1e-9 else math.inf,
+             (lay.B - sy) / s_ if s_ > 1e-9 else -sy / s_ if s_ < -1e-9 else math.inf]
+    m = rng.uniform(0.9, max(0.9, min(exits) - d_in - back))
     jitter = rng.uniform(-0.15, 0.15)
     mx = sx + m * math.cos(theta) + jitter * vx
     my = sy + m * math.sin(theta) + jitter * vy
@@ -574,11 +607,35 @@ def _pocket(rng: np.random.Generator, cfg: GeneratorConfig, p: str,
     return parts, zone
 
 
-def _fits(parts: list[Obstacle], placed: list[list[Obstacle]], zones: list[Obstacle], start: np.ndarray,
+def _line_enters(parts: list[Obstacle], a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether the segment a-b passes inside the bounding box of ``parts`` between the parts
+    (for a U: through its mouth into the pocket)."""
+    x0, y0, x1, y1 = _group_bbox(parts)
+    line = np.asarray(a) + np.linspace(0.0, 1.0, 1001)[:, None] * (np.asarray(b) - np.asarray(a))
+    inside = (line[:, 0] > x0) & (line[:, 0] < x1) & (line[:, 1] > y0) & (line[:, 1] < y1)
+    if not inside.any():
+        return False
+    pts = line[inside]
+    return bool(np.all([p.signed_distance(pts) > 0.0 for p in parts], axis=0).any())
+
+
+def _snapped(parts: list[Obstacle], A: float, B: float, cfg: GeneratorConfig) -> list[Obstacle]:
+    """The piece moved flush against any wall it is closer to than ``min_gap`` (no crevices)."""
+    if not parts:
+        return parts
+    x0, y0, x1, y1 = _group_bbox(parts)
+    dx = -x0 if 0.0 < x0 < cfg.min_gap else (A - x1) if 0.0 < A - x1 < cfg.min_gap else 0.0
+    dy = -y0 if 0.0 < y0 < cfg.min_gap else (B - y1) if 0.0 < B - y1 < cfg.min_gap else 0.0
+    return _moved(parts, dx, dy) if dx or dy else parts
+
+
+def _fits(parts: list[Obstacle], placed: list[list[Obstacle]], zones: list[Obstacle], start: tuple[float, float],
           r_start: float, A: float, B: float, cfg: GeneratorConfig) -> bool:
     """Whether a candidate piece keeps every rule of the family (see the module docstring)."""
+    sure = _gap_band(cfg)[1]  # a bounding-box gap this wide needs no exact gap
     for ob in parts:
-        x0, y0, x1, y1 = _bbox(ob)
+        box = _bbox(ob)
+        x0, y0, x1, y1 = box
         if x0 < -_FLUSH or y0 < -_FLUSH or x1 > A + _FLUSH or y1 > B + _FLUSH:
             return False
         if ob.shape == "box" and ob.yaw != 0.0:
@@ -588,13 +645,15 @@ def _fits(parts: list[Obstacle], placed: list[list[Obstacle]], zones: list[Obsta
             faces = (x0, y0, A - x1, B - y1)
         if not all(f <= _FLUSH or _gap_allowed(f, cfg) for f in faces):
             return False  # flush against a wall, or a real gap
-        if float(ob.signed_distance(start)[0]) < r_start:
+        if math.dist(ob.center, start) < r_start + 0.5 * math.hypot(*ob.size) \
+                and float(ob.signed_distance(np.array([start]))[0]) < r_start:
             return False
-        if any(obstacle_gap(ob, z) <= 0.0 for z in zones):
+        if any(_bbox_gap(box, _bbox(z)) <= 0.0 and obstacle_gap(ob, z) <= 0.0 for z in zones):
             return False
         for other in placed:
-            if not all(_gap_allowed(obstacle_gap(ob, q), cfg) for q in other):
-                return False
+            for q in other:
+                if _bbox_gap(box, _bbox(q)) < sure and not _gap_allowed(obstacle_gap(ob, q), cfg):
+                    return False
     return True
 
 
@@ -741,18 +800,19 @@ def _valid(world: World, cfg: GeneratorConfig) -> bool:
     if not free_mask(world, np.array([g[0]]), np.array([g[1]]), cfg.route_radius, reachable=True,
                      cell=cfg.planner_cell)[0, 0]:
         return False
-    return all(len(unreachable_points(world, r, robot_radius=cfg.robot_radius, cell=cfg.planner_cell)) == 0
-               for r in world.regions)
+    # the probe region holds the others (office, corridor or room2)
+    return len(unreachable_points(world, "probe", robot_radius=cfg.robot_radius, cell=cfg.planner_cell)) == 0
 
 
 def _fallback_layout(cfg: GeneratorConfig) -> _Layout:
     """A fixed world of the family (5 x 4 m office, 1.8 m corridor, three pieces against the walls)."""
     rng = np.random.default_rng(0)
+    traits = _Traits(room2=False, pocket=False, low=0, narrow=0)
     fixed = dataclasses.replace(cfg, office_length=(5.0, 5.0), office_depth=(4.0, 4.0), room2_probability=0.0,
                                 corridor_width=(1.8, 1.8), corridor_length=(9.0, 9.0), pieces=(3, 3),
                                 pocket_probability=0.0, narrow_gap_probability=0.0, low_obstacle_probability=0.0)
     for _ in range(1000):  # tests check that this finds a valid world
-        lay = _draw_layout(rng, fixed)
+        lay = _draw_layout(rng, fixed, traits)
         if lay is not None and _valid(_text(0, lay, fixed)[1], fixed):
             return lay
     raise RuntimeError("worldgen: the fallback world could not be drawn")  # pragma: no cover
@@ -760,8 +820,7 @@ def _fallback_layout(cfg: GeneratorConfig) -> _Layout:
 
 def _text(seed: int, lay: _Layout, cfg: GeneratorConfig) -> tuple[str, World]:
     fin = _final(lay)
-    draft = load_world_text(_toml(seed, fin, "", cfg), f"gen-{seed}")
-    text = _toml(seed, fin, _describe(fin, len(narrow_gaps(draft, cfg.narrow_gap))), cfg)
+    text = _toml(seed, fin, _describe(fin, len(_narrow_pairs(fin.obstacles, cfg.narrow_gap))), cfg)
     return text, load_world_text(text, f"gen-{seed}")
 
 
@@ -773,19 +832,24 @@ def _check_seed(seed: object) -> int:
 
 def generate_toml(seed: int, config: GeneratorConfig = GeneratorConfig()) -> str:
     """The world file of generated world ``seed``: same seed and config, same bytes."""
-    seed = _check_seed(seed)
+    return _generate(_check_seed(seed), config)[0]
+
+
+def _generate(seed: int, config: GeneratorConfig) -> tuple[str, int]:
+    """The world file and the number of draws it took (0: none passed, the fallback world)."""
     rng = np.random.default_rng(seed)
-    for _ in range(config.world_attempts):
-        lay = _draw_layout(rng, config)
+    traits = _Traits.draw(rng, config)
+    for attempt in range(1, config.world_attempts + 1):
+        lay = _draw_layout(rng, config, traits)
         if lay is None:
             continue
         try:
             text, world = _text(seed, lay, config)
-        except WorldError:
+        except WorldError:  # pragma: no cover - every part is built inside the bounds
             continue
         if _valid(world, config):
-            return text
-    return _text(seed, _fallback_layout(config), config)[0]
+            return text, attempt
+    return _text(seed, _fallback_layout(config), config)[0], 0
 
 
 def generate_world(seed: int, config: GeneratorConfig = GeneratorConfig()) -> World:
