@@ -3,8 +3,8 @@
     python analysis/generated_worlds.py --out docs/figures/generated_worlds.png     # seeds 0-11
 
 The figure of docs/worlds.md ("Generated worlds"). Each panel is one world as
-``plotting.draw_world`` draws it, with the planner's shortest path for the robot (radius
-0.23 m, 0.1 m cells) and its length.
+``plotting.draw_world`` draws it, with the obstacles lower than the IR ring hatched, and the
+planner's shortest path for the robot (radius 0.23 m, 0.1 m cells) with its length.
 """
 
 from __future__ import annotations
@@ -15,10 +15,13 @@ import sys
 from pathlib import Path
 
 from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
 
 from teseo_bullet.planning import shortest_path
 from teseo_bullet.plotting import draw_world
 from teseo_bullet.worldgen import generate_world
+
+IR_HEIGHT = 0.67  # m: obstacles lower than the IR ring (docs/robot.md) are felt only by the bumpers
 
 
 def generated_worlds_figure(first: int = 0, count: int = 12, ncols: int = 4, cell: float = 0.1) -> Figure:
@@ -30,6 +33,10 @@ def generated_worlds_figure(first: int = 0, count: int = 12, ncols: int = 4, cel
         world = generate_world(seed)
         plan = shortest_path(world, world.start[:2], world.goal, cell=cell)
         draw_world(ax, world, legend_kinds=False)
+        for ob in world.obstacles:
+            if ob.height < IR_HEIGHT:
+                ax.add_patch(Polygon(ob.footprint(), closed=True, fill=False, hatch="////", edgecolor="#333333",
+                                     linewidth=0.0, zorder=2.5))
         ax.plot(plan.points[:, 0], plan.points[:, 1], linestyle="--", color="#555555", linewidth=1.0, zorder=3)
         kind = "room" if "room2" in world.regions else "corridor"
         ax.set_title(f"{world.name}: {kind}, path {plan.length:.1f} m", fontsize=10)

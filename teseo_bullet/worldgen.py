@@ -39,6 +39,7 @@ from teseo_bullet.world import ROBOT_RADIUS, Obstacle, World, load_world_text
 SPEC_PREFIX = "gen:"
 
 _FLUSH = 1e-3  # m: a piece this close to a wall (or closer) counts as standing against it
+_OFFICE_SIDE = ("office_wall", "door_wall", "door_frame")  # the obstacles facing the office's inside
 _COMPASS = ("east", "north", "west", "south")  # direction names at 0°, 90°, 180°, 270°
 
 
@@ -92,7 +93,14 @@ class GeneratorConfig:
                 _check_number(f.name, value, 0.0, math.inf, open_low=f.name not in ("door_post_proud",))
         if self.pieces[0] < 1:
             raise ConfigError(f"GeneratorConfig.pieces: expected at least 1 piece, got {list(self.pieces)}")
+        if self.narrow_gap[0] < self.min_gap:
+            raise ConfigError(f"GeneratorConfig.narrow_gap: {list(self.narrow_gap)} starts below min_gap "
+                              f"{self.min_gap} m, which no piece may come closer than")
         opening = self.door_clear[1] + 2 * self.door_post
+        for name in ("corridor_length", "room2_length"):
+            if getattr(self, name)[0] < opening + 0.6:
+                raise ConfigError(f"GeneratorConfig.{name}: {getattr(self, name)[0]} m cannot hold a "
+                                  f"{opening:.2f} m door opening with 0.3 m either side")
         if self.office_length[0] < opening + 0.4:
             raise ConfigError(f"GeneratorConfig.office_length: {self.office_length[0]} m cannot hold a "
                               f"{opening:.2f} m door opening with 0.2 m either side")
@@ -220,8 +228,10 @@ def piece_of(name: str) -> str:
 
 
 def narrow_gaps(world: World, gap_range: tuple[float, float] = GeneratorConfig.narrow_gap) -> list[tuple[str, str, float]]:
-    """(name, name, gap) of every pair of obstacles, one of them furniture or a box of a piece,
-    whose free distance lies in ``gap_range`` (the traps for a naive boundary follower)."""
+    """(name, name, gap) of every pair of obstacles of the office, one of them part of a piece
+    of furniture, whose free distance lies in ``gap_range`` (the traps for a naive boundary
+    follower). The office's own obstacles are its walls and door posts; what lies behind its
+    walls (solid fill, the corridor's or the second room's walls) borders no gap."""
     return _narrow_pairs(world.obstacles, gap_range)
 
 
@@ -234,8 +244,9 @@ def _narrow_pairs(obs: tuple[Obstacle, ...] | list[Obstacle], gap_range: tuple[f
         for j in range(i + 1, len(obs)):
             b = obs[j]
             pb = piece_of(b.name)
-            if not (pa or pb) or pa == pb or _bbox_gap(boxes[i], boxes[j]) > hi:
-                continue  # wall against wall, two parts of one group, or far apart
+            if not (pa or pb) or pa == pb or not (a.name.startswith(_OFFICE_SIDE) or pa) \
+                    or not (b.name.startswith(_OFFICE_SIDE) or pb) or _bbox_gap(boxes[i], boxes[j]) > hi:
+                continue  # no piece, two parts of one group, behind a wall, or far apart
             g = obstacle_gap(a, b)
             if lo <= g <= hi:
                 out.append((a.name, b.name, round(g, 3)))
@@ -465,7 +476,9 @@ def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, trait
     """Place the office's pieces (rejection sampling, at most ``piece_attempts`` draws each)."""
     A, B = lay.A, lay.B
     d0, d1 = door
-    zones = [_rect_box("zone_door", "wall", max(0.0, d0 - 0.3), B - 1.0, min(A, d1 + 0.3), B)]
+    # no furniture right in front of the door: 0.25 m either side of the opening, 0.8 m deep
+    zones = [_rect_box("zone_door", "wall", max(0.0, d0 - 0.25), B - 0.8, min(A, d1 + 0.25), B)]
+    posts = [ob for ob in lay.obstacles if ob.kind == "door_frame"]  # they stand 3 cm into the office
     placed: list[list[Obstacle]] = []
     n = int(rng.integers(cfg.pieces[0], cfg.pieces[1] + 1))
     n_low, pocket, n_narrow = min(traits.low, n - 1), traits.pocket, traits.narrow
@@ -476,15 +489,17 @@ def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, trait
     r_start = cfg.robot_radius + cfg.start_clearance
     for what in plan:
         p = f"p{len(placed) + 1}"
-        for _ in range(cfg.piece_attempts):
+        # the pocket has one place to be (on the line to the goal): it gets more draws
+        for _ in range(cfg.piece_attempts * (3 if what == "pocket" else 1)):
             if what == "pocket":
                 parts, zone = _pocket(rng, cfg, p, lay)
             else:
                 parts, zone = _ordinary(rng, cfg, p, what, lay, placed), None
-            parts = _snapped(parts, A, B, cfg)
+            # a pocket also leaves no slot a robot could just enter along a wall
+            parts = _snapped(parts, A, B, _gap_band(cfg)[1] if what == "pocket" else cfg.min_gap)
             if what == "pocket" and parts and not _line_enters(parts, lay.start[:2], lay.goal):
                 continue  # moved flush against a wall, the pocket left the line to the goal
-            if parts and _fits(parts, placed, zones, start, r_start, A, B, cfg):
+            if parts and _fits(parts, placed + [posts], zones, start, r_start, A, B, cfg):
                 placed.append(parts)
                 if zone is not None:
                     zones.append(zone)
@@ -580,14 +595,28 @@ def _pocket(rng: np.random.Generator, cfg: GeneratorConfig, p: str,
     axis = int(round(theta / (0.5 * math.pi))) % 4  # the U's depth axis: nearest of E, N, W, S
     ux, uy = [(1, 0), (0, 1), (-1, 0), (0, -1)][axis]
     vx, vy = -uy, ux
-    w_in, d_in = rng.uniform(1.0, 1.4), rng.uniform(0.8, 1.3)
-    arm, back = rng.uniform(0.35, 0.5), rng.uniform(0.5, 0.7)
-    # the mouth's centre lies on the line, between 0.9 m from the start and the office's far side
-    c, s_ = math.cos(theta), math.sin(theta)
-    exits = [(lay.A - sx) / c if c > 1e-9 else -sx / c if c < -1e-9 else math.inf,
-             (lay.B - sy) / s_ if s_ > 1e-9 else -sy / s_ if s_ < -1e-9 else math.inf]
-    m = rng.uniform(0.9, max(0.9, min(exits) - d_in - back))
+    # inside 0.9-1.3 m wide (the robot and its safety distance, 0.76 m, go in) and 0.7-1.1 m deep
+    w_in, d_in = rng.uniform(0.9, 1.3), rng.uniform(0.7, 1.1)
+    arm, back = rng.uniform(0.3, 0.45), rng.uniform(0.4, 0.6)
     jitter = rng.uniform(-0.15, 0.15)
+    # the mouth's centre lies on the line, at least 0.7 m from the start, where the whole U
+    # fits in the office: each coordinate of its corners bounds m from below and above
+    depth, half_w = d_in + back, 0.5 * w_in + arm
+    m_lo, m_hi = 0.7, math.inf
+    for s0, d, jv, size, (e0, e1) in ((sx, math.cos(theta), jitter * vx, lay.A, (0, 1)),
+                                      (sy, math.sin(theta), jitter * vy, lay.B, (1, 0))):
+        ue, ve = (ux, vx) if e0 == 0 else (uy, vy)
+        offsets = [u * ue + v * ve for u in (0.0, depth) for v in (-half_w, half_w)]
+        lo, hi = -s0 - jv - min(offsets), size - s0 - jv - max(offsets)  # bounds of m * d
+        if abs(d) < 1e-9:
+            if lo > 0.0 or hi < 0.0:
+                return [], None
+            continue
+        a, b = (lo / d, hi / d) if d > 0 else (hi / d, lo / d)
+        m_lo, m_hi = max(m_lo, a), min(m_hi, b)
+    if m_hi < m_lo:
+        return [], None
+    m = rng.uniform(m_lo, m_hi)
     mx = sx + m * math.cos(theta) + jitter * vx
     my = sy + m * math.sin(theta) + jitter * vy
 
@@ -619,13 +648,13 @@ def _line_enters(parts: list[Obstacle], a: tuple[float, float], b: tuple[float, 
     return bool(np.all([p.signed_distance(pts) > 0.0 for p in parts], axis=0).any())
 
 
-def _snapped(parts: list[Obstacle], A: float, B: float, cfg: GeneratorConfig) -> list[Obstacle]:
-    """The piece moved flush against any wall it is closer to than ``min_gap`` (no crevices)."""
+def _snapped(parts: list[Obstacle], A: float, B: float, within: float) -> list[Obstacle]:
+    """The piece moved flush against any wall it is closer to than ``within`` (m)."""
     if not parts:
         return parts
     x0, y0, x1, y1 = _group_bbox(parts)
-    dx = -x0 if 0.0 < x0 < cfg.min_gap else (A - x1) if 0.0 < A - x1 < cfg.min_gap else 0.0
-    dy = -y0 if 0.0 < y0 < cfg.min_gap else (B - y1) if 0.0 < B - y1 < cfg.min_gap else 0.0
+    dx = -x0 if 0.0 < x0 < within else (A - x1) if 0.0 < A - x1 < within else 0.0
+    dy = -y0 if 0.0 < y0 < within else (B - y1) if 0.0 < B - y1 < within else 0.0
     return _moved(parts, dx, dy) if dx or dy else parts
 
 
