@@ -16,8 +16,10 @@ the same bytes on any machine.
 Validity is guaranteed by construction plus rejection: each piece is drawn at most
 ``piece_attempts`` times, each world at most ``world_attempts`` times, and a world is kept
 only when it loads, when the start reaches the goal on the planner's grid for a disc of the
-robot's radius plus twice the safety distance, and when every free point of its regions is
-reachable. If no draw passes, a fixed fallback world (tested valid) is returned.
+robot's radius plus the safety distance (a route as wide as the robot plus the safety
+distance on both sides), and when every point of its probe region where the robot could
+stand is connected to the start. If no draw passes, a fixed fallback world (tested valid)
+is returned.
 
 Pure Python/numpy: no simulator import.
 """
@@ -28,7 +30,7 @@ import dataclasses
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -148,6 +150,9 @@ def _even(v: float) -> float:
     return _mm(2 * round(float(v) * 500.0) / 1000.0)
 
 
+# The builders below round centres to the millimetre and sizes to 2 mm (edges on whole
+# millimetres); a height of 0.0 stands for the kind's default (written without a height key).
+
 def _box(name: str, kind: str, cx: float, cy: float, sx: float, sy: float, height: float | None = None,
          yaw_deg: float = 0.0) -> Obstacle:
     return Obstacle(name=name, kind=kind, shape="box", center=(_mm(cx), _mm(cy)), size=(_even(sx), _even(sy)),
@@ -158,7 +163,6 @@ def _cyl(name: str, kind: str, cx: float, cy: float, d: float, height: float | N
     d = _even(d)
     return Obstacle(name=name, kind=kind, shape="cylinder", center=(_mm(cx), _mm(cy)), size=(d, d),
                     height=_mm(height) if height is not None else 0.0, yaw=0.0)
-    # height 0.0 means "the kind's default" (written without a height key)
 
 
 def _rect_box(name: str, kind: str, x0: float, y0: float, x1: float, y1: float) -> Obstacle:
@@ -272,7 +276,6 @@ class _Layout:
     pocket: bool = False
     mirror: bool = False
     turns: int = 0  # k x 90° counter-clockwise
-    extra: dict[str, int] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -308,7 +311,7 @@ def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig, traits: _Traits
     d0 = _even(rng.uniform(0.2, A - opening - 0.2))
     d1 = _even(d0 + opening)
     r0 = cfg.robot_radius + cfg.start_clearance
-    # the start: in the office's half away from the door wall and from the goal's side (west)
+    # the start: in the office's quarter away from the door wall and from the corridor's goal end
     sx = _mm(rng.uniform(r0, max(r0, 0.5 * A)))
     sy = _mm(rng.uniform(r0, max(r0, 0.5 * B)))
     heading = round(float(rng.uniform(-180.0, 180.0)), 1)
@@ -388,7 +391,7 @@ def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig, traits: _Traits
 
 # -- furniture ------------------------------------------------------------------------------------
 
-# what each kind of piece is: (maker, placement modes with their weights)
+# a maker draws one piece's parts round the origin; the placement moves them
 _Maker = Callable[[np.random.Generator, str], list[Obstacle]]
 
 
@@ -754,7 +757,7 @@ def _direction(lay: _Layout, angle_deg: float) -> str:
     return _COMPASS[int(round((a + 90.0 * lay.turns) / 90.0)) % 4]
 
 
-def _describe(lay: _Layout, world_gaps: int) -> str:
+def _describe(lay: _Layout, world_gaps: int, gap_range: tuple[float, float]) -> str:
     door = _direction(lay, 90.0)
     along, across = lay.beyond_size
     if lay.beyond == "corridor":
@@ -763,7 +766,8 @@ def _describe(lay: _Layout, world_gaps: int) -> str:
         far = f"a second {along:.1f} x {across:.1f} m room (goal inside it)"
     low = f", {lay.low} of them lower than the sensors" if lay.low else ""
     pocket = "a dead-end pocket facing the start" if lay.pocket else "no dead-end pocket"
-    gaps = f"{world_gaps} narrow gap{'s' if world_gaps != 1 else ''} (0.4-0.7 m)" if world_gaps else "no narrow gap"
+    span = f"{gap_range[0]:g}-{gap_range[1]:g} m"
+    gaps = f"{world_gaps} narrow gap{'s' if world_gaps != 1 else ''} ({span})" if world_gaps else "no narrow gap"
     a, b = (lay.A, lay.B) if door in ("north", "south") else (lay.B, lay.A)
     return (f"Generated {a:.1f} x {b:.1f} m office with its door in the {door} wall, opening on {far}; "
             f"{lay.pieces} pieces of furniture{low}, {pocket}, {gaps}.")
@@ -849,7 +853,7 @@ def _fallback_layout(cfg: GeneratorConfig) -> _Layout:
 
 def _text(seed: int, lay: _Layout, cfg: GeneratorConfig) -> tuple[str, World]:
     fin = _final(lay)
-    text = _toml(seed, fin, _describe(fin, len(_narrow_pairs(fin.obstacles, cfg.narrow_gap))), cfg)
+    text = _toml(seed, fin, _describe(fin, len(_narrow_pairs(fin.obstacles, cfg.narrow_gap)), cfg.narrow_gap), cfg)
     return text, load_world_text(text, f"gen-{seed}")
 
 
