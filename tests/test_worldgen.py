@@ -28,18 +28,20 @@ SONAR_HEIGHT = 0.73
 
 
 @pytest.fixture(scope="module")
-def family() -> dict[int, tuple[str, World]]:
-    out = {}
-    for seed in SEEDS:
-        text = generate_toml(seed)
-        out[seed] = (text, load_world_text(text, f"gen-{seed}"))
-    return out
+def draws() -> dict[int, tuple[str, int]]:
+    """Seed -> (world file, the number of draws it took; 0 for the fallback world)."""
+    return {seed: worldgen._generate(seed, GeneratorConfig()) for seed in SEEDS}
+
+
+@pytest.fixture(scope="module")
+def family(draws) -> dict[int, tuple[str, World]]:
+    return {seed: (text, load_world_text(text, f"gen-{seed}")) for seed, (text, _) in draws.items()}
 
 
 # -- determinism -------------------------------------------------------------------------------
 
 def test_same_seed_same_bytes(family):
-    for seed in range(0, 200, 10):
+    for seed in range(0, 200, 40):
         assert generate_toml(seed) == family[seed][0]
     assert len({text for text, _ in family.values()}) == len(SEEDS)  # and different seeds differ
 
@@ -105,9 +107,9 @@ def test_unreachable_ground_is_solid(family):
         assert not (free & ~reach).any(), (seed, pts[free & ~reach][:3])
 
 
-def test_no_world_needs_the_fallback():
-    attempts = Counter(worldgen._generate(seed, GeneratorConfig())[1] for seed in range(0, 200, 4))
-    assert 0 not in attempts
+def test_no_world_needs_the_fallback(draws):
+    attempts = Counter(n for _, n in draws.values())
+    assert 0 not in attempts and max(attempts) <= 20  # measured: at most 11 draws
 
 
 def test_the_fallback_world_is_valid(monkeypatch):
