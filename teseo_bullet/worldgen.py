@@ -447,6 +447,7 @@ _PIECES: tuple[tuple[_Maker, float, dict[str, float]], ...] = (
     (_planter, 1.0, {"wall": 0.3, "free": 0.7}),
     (_l_desk, 1.5, {"wall": 0.6, "free": 0.4}),
 )
+_PIECE_WEIGHTS = np.array([w for _, w, _ in _PIECES]) / sum(w for _, w, _ in _PIECES)
 _NARROW = (_desk, _cabinet, _shelves)  # the pieces set at a narrow gap on purpose
 _LOW = (_stool, _low_table, _crate)
 
@@ -493,11 +494,15 @@ def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, trait
     for what in plan:
         p = f"p{len(placed) + 1}"
         # the pocket has one place to be (on the line to the goal): it gets more draws
-        for _ in range(cfg.piece_attempts * (3 if what == "pocket" else 1)):
+        for attempt in range(cfg.piece_attempts * (3 if what == "pocket" else 1)):
+            # the kind of piece is kept for a third of the attempts, so that a large one is not
+            # at once replaced by a small one that fits more often; size and place change each time
+            if attempt % max(1, cfg.piece_attempts // 3) == 0:
+                kind = _kind(rng, what)
             if what == "pocket":
                 parts, zone = _pocket(rng, cfg, p, lay)
             else:
-                parts, zone = _ordinary(rng, cfg, p, what, lay, placed), None
+                parts, zone = _ordinary(rng, cfg, p, what, kind, lay, placed), None
             # a pocket also leaves no slot a robot could just enter along a wall
             parts = _snapped(parts, A, B, _gap_band(cfg)[1] if what == "pocket" else cfg.min_gap)
             if what == "pocket" and parts and not _line_enters(parts, lay.start[:2], lay.goal):
@@ -516,19 +521,29 @@ def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, trait
         lay.obstacles.extend(parts)
 
 
-def _ordinary(rng: np.random.Generator, cfg: GeneratorConfig, p: str, what: str, lay: _Layout,
+def _kind(rng: np.random.Generator, what: str) -> int:
+    """Which maker of its list (``_LOW``, ``_NARROW`` or ``_PIECES``) a piece of ``what`` uses."""
+    if what == "low":
+        return int(rng.integers(0, len(_LOW)))
+    if what == "narrow":
+        return int(rng.integers(0, len(_NARROW)))
+    if what == "ordinary":
+        return int(rng.choice(len(_PIECES), p=_PIECE_WEIGHTS))
+    return -1  # the pocket has its own maker
+
+
+def _ordinary(rng: np.random.Generator, cfg: GeneratorConfig, p: str, what: str, kind: int, lay: _Layout,
               placed: list[list[Obstacle]]) -> list[Obstacle]:
-    """One piece, drawn and placed: ``what`` is "ordinary", "narrow" or "low"."""
+    """One piece of maker ``kind``, drawn and placed: ``what`` is "ordinary", "narrow" or "low"."""
     A, B = lay.A, lay.B
     if what == "low":
-        parts = _LOW[int(rng.integers(0, len(_LOW)))](rng, p, cfg)
+        parts = _LOW[kind](rng, p, cfg)
         mode = "wall" if parts[0].kind == "box" and rng.random() < 0.3 else "free"
     elif what == "narrow":
-        parts = _NARROW[int(rng.integers(0, len(_NARROW)))](rng, p)
+        parts = _NARROW[kind](rng, p)
         mode = "beside" if placed and rng.random() < 0.5 else "slot"
     else:
-        weights = np.array([w for _, w, _ in _PIECES])
-        maker, _, modes = _PIECES[int(rng.choice(len(_PIECES), p=weights / weights.sum()))]
+        maker, _, modes = _PIECES[kind]
         parts = maker(rng, p)
         names = list(modes)
         mode = names[int(rng.choice(len(names), p=np.array([modes[m] for m in names]) / sum(modes.values())))]
