@@ -118,3 +118,35 @@ def plot_world(world: World, *, trajectories: Sequence[Trajectory | np.ndarray] 
         ax.legend(uniq.values(), uniq.keys(), loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
                   frameon=False)
     return fig
+
+
+def plot_world_grid(worlds: Sequence[World], *, paths: Sequence[np.ndarray | None] | None = None,
+                    titles: Sequence[str] | None = None, ncols: int = 4, hatch_below: float | None = None,
+                    panel_in: float = 4.0) -> Figure:
+    """Several worlds side by side, one small map each (no legend), e.g. a family of generated worlds.
+
+    ``paths`` gives each world a reference path (dashed) or None; ``hatch_below`` (m) hatches the
+    obstacles lower than that height (say the IR ring's, for the ones only the bumpers feel).
+    """
+    n = len(worlds)
+    nrows = max(1, -(-n // ncols))
+    fig = Figure(figsize=(panel_in * ncols, 0.975 * panel_in * nrows), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    for i, (ax, world) in enumerate(zip(axes, worlds)):
+        draw_world(ax, world, legend_kinds=False)
+        if hatch_below is not None:
+            for ob in world.obstacles:
+                if ob.height < hatch_below:
+                    ax.add_patch(Polygon(ob.footprint(), closed=True, fill=False, hatch="////",
+                                         edgecolor="#333333", linewidth=0.0, zorder=2.5))
+        path = paths[i] if paths is not None else None
+        if path is not None:
+            p = np.asarray(path, dtype=float)
+            ax.plot(p[:, 0], p[:, 1], linestyle="--", color="#555555", linewidth=1.0, zorder=3)
+        ax.set_title(titles[i] if titles is not None else world.name, fontsize=10)
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.tick_params(labelsize=7)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig

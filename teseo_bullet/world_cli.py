@@ -22,10 +22,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-radius", type=float, default=None, metavar="M",
                         help="robot radius for the shortest path (default 0.23 m)")
     parser.add_argument("--cell", type=float, default=0.05, metavar="M", help="planner grid step (default 0.05 m)")
-    gen = parser.add_argument_group("world generate", "teseo-bullet world generate --seed N [--out FILE]")
+    gen = parser.add_argument_group("world generate", "teseo-bullet world generate --seed N [--out FILE]; "
+                                    "or --seed N --count K --map PNG: a picture of worlds N .. N+K-1")
     gen.add_argument("--seed", type=int, default=None, metavar="N", help="seed of the generated world (an integer >= 0)")
     gen.add_argument("--out", type=Path, default=None, metavar="FILE",
                      help="write the world file here (refused if it exists; default: print it)")
+    gen.add_argument("--count", type=int, default=None, metavar="K",
+                     help="with --map: draw K generated worlds from --seed on, each with its shortest path")
+    gen.add_argument("--dpi", type=int, default=70, help="resolution of the generate --map picture (default 70)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -38,8 +42,8 @@ def main(args: argparse.Namespace) -> int:
 
     if args.world == "generate":
         return _generate(args)
-    if args.seed is not None or args.out is not None:
-        raise TeseoError("--seed and --out belong to 'teseo-bullet world generate --seed N [--out FILE]'")
+    if args.seed is not None or args.out is not None or args.count is not None:
+        raise TeseoError("--seed, --out and --count belong to 'teseo-bullet world generate --seed N [--out FILE]'")
     if args.list:
         for name in builtin_worlds():
             w = load_world(name)
@@ -104,6 +108,8 @@ def _generate(args: argparse.Namespace) -> int:
     if args.seed is None or args.seed < 0:
         raise TeseoError("generate: --seed N is required, with N an integer >= 0"
                          + (f" (got {args.seed})" if args.seed is not None else ""))
+    if args.map is not None or args.count is not None:
+        return _generate_map(args)
     if args.out is not None and (args.out.exists() or args.out.is_symlink()):
         raise TeseoError(f"{args.out}: already exists; nothing written (remove it or choose another --out)")
     text = generate_toml(args.seed)
@@ -122,7 +128,43 @@ def _generate(args: argparse.Namespace) -> int:
             os.link(tmp, args.out)
         except FileExistsError:
             raise TeseoError(f"{args.out}: already exists; nothing written (remove it or choose another --out)") from None
+        except OSError:  # a file system without hard links: a rename, after the check above
+            os.replace(tmp, args.out)
     finally:
-        os.unlink(tmp)
+        if os.path.lexists(tmp):
+            os.unlink(tmp)
     print(f"world      gen-{args.seed} -> {args.out}")
+    return 0
+
+
+def _generate_map(args: argparse.Namespace) -> int:
+    """``world generate --seed N --count K --map PNG``: worlds N .. N+K-1 on one picture."""
+    import math
+
+    from teseo_bullet.planning import NoPathError, shortest_path
+    from teseo_bullet.plotting import plot_world_grid
+    from teseo_bullet.worldgen import IR_RING_HEIGHT, generate_world
+
+    count = 1 if args.count is None else args.count
+    if args.map is None or args.out is not None:
+        raise TeseoError("generate: --count K goes with --map PNG (a picture), not with --out")
+    if not 1 <= count <= 100:
+        raise TeseoError(f"generate: --count expected an integer in [1, 100], got {count}")
+    if not (math.isfinite(args.cell) and args.cell > 0) or args.dpi < 1:
+        raise TeseoError(f"generate: --cell must be > 0 m and --dpi >= 1, got {args.cell} and {args.dpi}")
+    worlds, paths, titles = [], [], []
+    for seed in range(args.seed, args.seed + count):
+        world = generate_world(seed)
+        kind = "room" if "room2" in world.regions else "corridor"
+        try:
+            plan = shortest_path(world, world.start[:2], world.goal, cell=args.cell)
+            paths.append(plan.points)
+            titles.append(f"{world.name}: {kind}, path {plan.length:.1f} m")
+        except NoPathError:  # pragma: no cover - every generated world has a path
+            paths.append(None)
+            titles.append(f"{world.name}: {kind}, no path")
+        worlds.append(world)
+    fig = plot_world_grid(worlds, paths=paths, titles=titles, ncols=min(4, count), hatch_below=IR_RING_HEIGHT)
+    _write(args.map, lambda p: fig.savefig(p, dpi=args.dpi))
+    print(f"map        {args.map} (gen-{args.seed} .. gen-{args.seed + count - 1})")
     return 0

@@ -40,6 +40,10 @@ from teseo_bullet.world import ROBOT_RADIUS, Obstacle, World, load_world_text
 #: the prefix of a generated world's spec in ``load_world`` (``gen:N``, N the seed)
 SPEC_PREFIX = "gen:"
 
+#: m above the floor: the lowest turret sensors, the IR ring (docs/robot.md); an obstacle lower
+#: than this is felt only by the bumpers
+IR_RING_HEIGHT = 0.67
+
 _FLUSH = 1e-3  # m: a piece this close to a wall (or closer) counts as standing against it
 _OFFICE_SIDE = ("office_wall", "door_wall", "door_frame")  # the obstacles facing the office's inside
 _COMPASS = ("east", "north", "west", "south")  # direction names at 0°, 90°, 180°, 270°
@@ -95,6 +99,9 @@ class GeneratorConfig:
                 _check_number(f.name, value, 0.0, math.inf, open_low=f.name not in ("door_post_proud",))
         if self.pieces[0] < 1:
             raise ConfigError(f"GeneratorConfig.pieces: expected at least 1 piece, got {list(self.pieces)}")
+        if self.low_height[1] >= IR_RING_HEIGHT:
+            raise ConfigError(f"GeneratorConfig.low_height: {list(self.low_height)} must stay below the IR ring "
+                              f"({IR_RING_HEIGHT} m), or the low obstacles are not low")
         if self.narrow_gap[0] < self.min_gap:
             raise ConfigError(f"GeneratorConfig.narrow_gap: {list(self.narrow_gap)} starts below min_gap "
                               f"{self.min_gap} m, which no piece may come closer than")

@@ -18,13 +18,13 @@ from teseo_bullet.cli import main as cli_main
 from teseo_bullet.errors import ConfigError, WorldError
 from teseo_bullet.planning import free_mask, point_free, shortest_path
 from teseo_bullet.world import ROBOT_RADIUS, World, load_world, load_world_text
-from teseo_bullet.worldgen import GeneratorConfig, generate_toml, generate_world, narrow_gaps, piece_of
+from teseo_bullet.worldgen import IR_RING_HEIGHT, GeneratorConfig, generate_toml, generate_world, narrow_gaps, piece_of
 
 SEEDS = range(200)
 CELL = 0.1  # the generator's planner cell
 ROUTE_RADIUS = ROBOT_RADIUS + 0.15  # the robot plus the safety distance on each side
-IR_HEIGHT = 0.67  # m above the floor (docs/robot.md); the sonar ring is higher still
-SONAR_HEIGHT = 0.73
+IR_HEIGHT = IR_RING_HEIGHT  # 0.67 m above the floor (docs/robot.md)
+SONAR_HEIGHT = 0.73  # m, the sonar ring (docs/robot.md)
 
 
 @pytest.fixture(scope="module")
@@ -152,6 +152,23 @@ def test_office_door_and_beyond(family):
             assert abs(far - w.goal[axis]) == pytest.approx(0.5), seed
 
 
+def test_the_sensor_heights_are_the_robot_description_s():
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+    from teseo_bullet._resources import urdf_path
+
+    client = BulletClient(pybullet.DIRECT)
+    try:
+        body = client.loadURDF(str(urdf_path()))
+        z = {client.getJointInfo(body, j)[12].decode(): client.getLinkState(body, j)[4][2]
+             for j in range(client.getNumJoints(body))}
+    finally:
+        client.disconnect()
+    assert z["ir_00"] == pytest.approx(IR_RING_HEIGHT, abs=1e-6)
+    assert z["sonar_00"] == pytest.approx(SONAR_HEIGHT, abs=1e-6)
+
+
 def test_furniture(family):
     counts, pockets, narrow, low, room2 = [], 0, 0, 0, 0
     for seed, (_, w) in family.items():
@@ -237,7 +254,9 @@ def test_bad_gen_specs(spec):
 def test_bad_config_and_seed():
     for kwargs, word in [({"office_length": (6.0, 4.0)}, "office_length"), ({"pocket_probability": 1.5}, "pocket"),
                          ({"pieces": (3.0, 8)}, "pieces"), ({"world_attempts": 0}, "world_attempts"),
-                         ({"door_clear": (0.5, 0.6)}, "door_clear"), ({"wall_thickness": -0.1}, "wall_thickness")]:
+                         ({"door_clear": (0.5, 0.6)}, "door_clear"), ({"wall_thickness": -0.1}, "wall_thickness"),
+                         ({"low_height": (0.3, 0.7)}, "low_height"), ({"narrow_gap": (0.3, 0.7)}, "narrow_gap"),
+                         ({"corridor_length": (1.0, 2.0)}, "corridor_length")]:
         with pytest.raises(ConfigError, match=word) as exc:
             GeneratorConfig(**kwargs)
         assert "\n" not in str(exc.value)
@@ -276,6 +295,16 @@ def test_cli_world_gen_map(tmp_path, capsys):
     assert cli_main(["world", "gen:2", "--cell", "0.1", "--map", str(png)]) == 0
     out = capsys.readouterr().out
     assert "gen-2  (gen:2)" in out and "shortest" in out and png.stat().st_size > 0
+
+
+def test_cli_generate_a_picture_of_several_worlds(tmp_path, capsys):
+    png = tmp_path / "family.png"
+    assert cli_main(["world", "generate", "--seed", "4", "--count", "2", "--map", str(png), "--cell", "0.1",
+                     "--dpi", "40"]) == 0
+    assert "gen-4 .. gen-5" in capsys.readouterr().out
+    assert png.read_bytes().startswith(b"\x89PNG")
+    assert cli_main(["world", "generate", "--seed", "4", "--count", "2"]) == 2
+    assert cli_main(["world", "generate", "--seed", "4", "--count", "0", "--map", str(png)]) == 2
 
 
 def test_the_runner_stores_a_generated_world():
