@@ -628,9 +628,8 @@ def _pocket(rng: np.random.Generator, cfg: GeneratorConfig, p: str,
     # fits in the office: each coordinate of its corners bounds m from below and above
     depth, half_w = d_in + back, 0.5 * w_in + arm
     m_lo, m_hi = 0.7, math.inf
-    for s0, d, jv, size, (e0, e1) in ((sx, math.cos(theta), jitter * vx, lay.A, (0, 1)),
-                                      (sy, math.sin(theta), jitter * vy, lay.B, (1, 0))):
-        ue, ve = (ux, vx) if e0 == 0 else (uy, vy)
+    for s0, d, jv, size, (ue, ve) in ((sx, math.cos(theta), jitter * vx, lay.A, (ux, vx)),
+                                      (sy, math.sin(theta), jitter * vy, lay.B, (uy, vy))):
         offsets = [u * ue + v * ve for u in (0.0, depth) for v in (-half_w, half_w)]
         lo, hi = -s0 - jv - min(offsets), size - s0 - jv - max(offsets)  # bounds of m * d
         if abs(d) < 1e-9:
