@@ -16,8 +16,10 @@ the same bytes on any machine.
 Validity is guaranteed by construction plus rejection: each piece is drawn at most
 ``piece_attempts`` times, each world at most ``world_attempts`` times, and a world is kept
 only when it loads, when the start reaches the goal on the planner's grid for a disc of the
-robot's radius plus twice the safety distance, and when every free point of its regions is
-reachable. If no draw passes, a fixed fallback world (tested valid) is returned.
+robot's radius plus the safety distance (a route as wide as the robot plus the safety
+distance on both sides), and when every point of its probe region where the robot could
+stand is connected to the start. If no draw passes, a fixed fallback world (tested valid)
+is returned.
 
 Pure Python/numpy: no simulator import.
 """
@@ -28,7 +30,7 @@ import dataclasses
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -38,7 +40,12 @@ from teseo_bullet.world import ROBOT_RADIUS, Obstacle, World, load_world_text
 #: the prefix of a generated world's spec in ``load_world`` (``gen:N``, N the seed)
 SPEC_PREFIX = "gen:"
 
+#: m above the floor: the lowest turret sensors, the IR ring (docs/robot.md); an obstacle lower
+#: than this is felt only by the bumpers
+IR_RING_HEIGHT = 0.67
+
 _FLUSH = 1e-3  # m: a piece this close to a wall (or closer) counts as standing against it
+_OFFICE_SIDE = ("office_wall", "door_wall", "door_frame")  # the obstacles facing the office's inside
 _COMPASS = ("east", "north", "west", "south")  # direction names at 0°, 90°, 180°, 270°
 
 
@@ -92,7 +99,17 @@ class GeneratorConfig:
                 _check_number(f.name, value, 0.0, math.inf, open_low=f.name not in ("door_post_proud",))
         if self.pieces[0] < 1:
             raise ConfigError(f"GeneratorConfig.pieces: expected at least 1 piece, got {list(self.pieces)}")
+        if self.low_height[1] >= IR_RING_HEIGHT:
+            raise ConfigError(f"GeneratorConfig.low_height: {list(self.low_height)} must stay below the IR ring "
+                              f"({IR_RING_HEIGHT} m), or the low obstacles are not low")
+        if self.narrow_gap[0] < self.min_gap:
+            raise ConfigError(f"GeneratorConfig.narrow_gap: {list(self.narrow_gap)} starts below min_gap "
+                              f"{self.min_gap} m, which no piece may come closer than")
         opening = self.door_clear[1] + 2 * self.door_post
+        for name in ("corridor_length", "room2_length"):
+            if getattr(self, name)[0] < opening + 0.6:
+                raise ConfigError(f"GeneratorConfig.{name}: {getattr(self, name)[0]} m cannot hold a "
+                                  f"{opening:.2f} m door opening with 0.3 m either side")
         if self.office_length[0] < opening + 0.4:
             raise ConfigError(f"GeneratorConfig.office_length: {self.office_length[0]} m cannot hold a "
                               f"{opening:.2f} m door opening with 0.2 m either side")
@@ -140,6 +157,9 @@ def _even(v: float) -> float:
     return _mm(2 * round(float(v) * 500.0) / 1000.0)
 
 
+# The builders below round centres to the millimetre and sizes to 2 mm (edges on whole
+# millimetres); a height of 0.0 stands for the kind's default (written without a height key).
+
 def _box(name: str, kind: str, cx: float, cy: float, sx: float, sy: float, height: float | None = None,
          yaw_deg: float = 0.0) -> Obstacle:
     return Obstacle(name=name, kind=kind, shape="box", center=(_mm(cx), _mm(cy)), size=(_even(sx), _even(sy)),
@@ -150,7 +170,6 @@ def _cyl(name: str, kind: str, cx: float, cy: float, d: float, height: float | N
     d = _even(d)
     return Obstacle(name=name, kind=kind, shape="cylinder", center=(_mm(cx), _mm(cy)), size=(d, d),
                     height=_mm(height) if height is not None else 0.0, yaw=0.0)
-    # height 0.0 means "the kind's default" (written without a height key)
 
 
 def _rect_box(name: str, kind: str, x0: float, y0: float, x1: float, y1: float) -> Obstacle:
@@ -160,16 +179,21 @@ def _rect_box(name: str, kind: str, x0: float, y0: float, x1: float, y1: float) 
 
 
 def _bbox(ob: Obstacle) -> tuple[float, float, float, float]:
-    if ob.shape == "cylinder":
-        r = 0.5 * ob.size[0]
-        return (ob.center[0] - r, ob.center[1] - r, ob.center[0] + r, ob.center[1] + r)
+    if ob.shape == "cylinder" or ob.yaw == 0.0:
+        hx, hy = 0.5 * ob.size[0], 0.5 * ob.size[1]
+        return (ob.center[0] - hx, ob.center[1] - hy, ob.center[0] + hx, ob.center[1] + hy)
     fp = ob.footprint()
     return (float(fp[:, 0].min()), float(fp[:, 1].min()), float(fp[:, 0].max()), float(fp[:, 1].max()))
 
 
 def _group_bbox(parts: list[Obstacle]) -> tuple[float, float, float, float]:
-    boxes = np.array([_bbox(p) for p in parts])
-    return (boxes[:, 0].min(), boxes[:, 1].min(), boxes[:, 2].max(), boxes[:, 3].max())
+    boxes = [_bbox(p) for p in parts]
+    return (min(b[0] for b in boxes), min(b[1] for b in boxes), max(b[2] for b in boxes), max(b[3] for b in boxes))
+
+
+def _bbox_gap(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    """A lower bound (m) of the gap between two obstacles, from their bounding boxes."""
+    return max(b[0] - a[2], a[0] - b[2], b[1] - a[3], a[1] - b[3])
 
 
 def _moved(parts: list[Obstacle], dx: float, dy: float) -> list[Obstacle]:
@@ -215,17 +239,25 @@ def piece_of(name: str) -> str:
 
 
 def narrow_gaps(world: World, gap_range: tuple[float, float] = GeneratorConfig.narrow_gap) -> list[tuple[str, str, float]]:
-    """(name, name, gap) of every pair of obstacles, one of them furniture or a box of a piece,
-    whose free distance lies in ``gap_range`` (the traps for a naive boundary follower)."""
+    """(name, name, gap) of every pair of obstacles of the office, one of them part of a piece
+    of furniture, whose free distance lies in ``gap_range`` (the traps for a naive boundary
+    follower). The office's own obstacles are its walls and door posts; what lies behind its
+    walls (solid fill, the corridor's or the second room's walls) borders no gap."""
+    return _narrow_pairs(world.obstacles, gap_range)
+
+
+def _narrow_pairs(obs: tuple[Obstacle, ...] | list[Obstacle], gap_range: tuple[float, float]) -> list[tuple[str, str, float]]:
     lo, hi = gap_range
-    obs = world.obstacles
+    boxes = [_bbox(ob) for ob in obs]
     out = []
     for i, a in enumerate(obs):
         pa = piece_of(a.name)
-        for b in obs[i + 1:]:
+        for j in range(i + 1, len(obs)):
+            b = obs[j]
             pb = piece_of(b.name)
-            if not (pa or pb) or pa == pb:
-                continue  # wall against wall, or two parts of one group
+            if not (pa or pb) or pa == pb or not (a.name.startswith(_OFFICE_SIDE) or pa) \
+                    or not (b.name.startswith(_OFFICE_SIDE) or pb) or _bbox_gap(boxes[i], boxes[j]) > hi:
+                continue  # no piece, two parts of one group, behind a wall, or far apart
             g = obstacle_gap(a, b)
             if lo <= g <= hi:
                 out.append((a.name, b.name, round(g, 3)))
@@ -251,14 +283,32 @@ class _Layout:
     pocket: bool = False
     mirror: bool = False
     turns: int = 0  # k x 90° counter-clockwise
-    extra: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class _Traits:
+    """What a world holds, drawn once per seed: the redraws of a rejected world keep it, so
+    that the family's fractions (second rooms, pockets, ...) are the configured ones."""
+
+    room2: bool
+    pocket: bool
+    low: int  # obstacles lower than the sensors
+    narrow: int  # pieces set at a narrow gap on purpose
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, cfg: GeneratorConfig) -> _Traits:
+        room2 = bool(rng.random() < cfg.room2_probability)
+        pocket = bool(rng.random() < cfg.pocket_probability)
+        low = int(rng.integers(1, 3)) if rng.random() < cfg.low_obstacle_probability else 0
+        narrow = int(rng.integers(1, 3)) if rng.random() < cfg.narrow_gap_probability else 0
+        return cls(room2, pocket, low, narrow)
 
 
 def _uniform(rng: np.random.Generator, r: tuple[float, float]) -> float:
     return float(rng.uniform(r[0], r[1]))
 
 
-def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig) -> _Layout | None:
+def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig, traits: _Traits) -> _Layout | None:
     """Draw one world (canonical frame), or None when a stage could not be satisfied."""
     t = cfg.wall_thickness
     A = _even(_uniform(rng, cfg.office_length))
@@ -268,13 +318,13 @@ def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig) -> _Layout | No
     d0 = _even(rng.uniform(0.2, A - opening - 0.2))
     d1 = _even(d0 + opening)
     r0 = cfg.robot_radius + cfg.start_clearance
-    # the start: in the office's half away from the door wall and from the goal's side (west)
+    # the start: in the office's quarter away from the door wall and from the corridor's goal end
     sx = _mm(rng.uniform(r0, max(r0, 0.5 * A)))
     sy = _mm(rng.uniform(r0, max(r0, 0.5 * B)))
     heading = round(float(rng.uniform(-180.0, 180.0)), 1)
     y_in = _even(B + t)  # the inner face of the far side's south wall (= the office's north wall)
     want = cfg.min_goal_distance + 0.01  # a centimetre of slack over the rounding
-    if rng.random() < cfg.room2_probability:
+    if traits.room2:
         beyond = "room2"
         length = _even(_uniform(rng, cfg.room2_length))
         depth = _even(_uniform(rng, cfg.room2_depth))
@@ -338,8 +388,8 @@ def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig) -> _Layout | No
                "probe": (_mm(min(0.0, x0)), 0.0, _mm(max(A, x1)), y1)}
     lay = _Layout(A=A, B=B, obstacles=obs, start=(sx, sy, heading), goal=goal, regions=regions,
                   beyond=beyond, beyond_size=(_mm(x1 - x0), depth))
-    _furnish(rng, cfg, lay, door=(d0, d1))
-    if lay.pieces < cfg.pieces[0]:
+    _furnish(rng, cfg, lay, traits, door=(d0, d1))
+    if lay.pieces < cfg.pieces[0] or lay.pocket != traits.pocket or (traits.low and not lay.low):
         return None
     lay.mirror = bool(rng.random() < 0.5)
     lay.turns = int(rng.integers(0, 4))
@@ -348,7 +398,7 @@ def _draw_layout(rng: np.random.Generator, cfg: GeneratorConfig) -> _Layout | No
 
 # -- furniture ------------------------------------------------------------------------------------
 
-# what each kind of piece is: (maker, placement modes with their weights)
+# a maker draws one piece's parts round the origin; the placement moves them
 _Maker = Callable[[np.random.Generator, str], list[Obstacle]]
 
 
@@ -404,6 +454,7 @@ _PIECES: tuple[tuple[_Maker, float, dict[str, float]], ...] = (
     (_planter, 1.0, {"wall": 0.3, "free": 0.7}),
     (_l_desk, 1.5, {"wall": 0.6, "free": 0.4}),
 )
+_PIECE_WEIGHTS = np.array([w for _, w, _ in _PIECES]) / sum(w for _, w, _ in _PIECES)
 _NARROW = (_desk, _cabinet, _shelves)  # the pieces set at a narrow gap on purpose
 _LOW = (_stool, _low_table, _crate)
 
@@ -431,31 +482,39 @@ def _transform(ob: Obstacle, turns: int, mirror: bool) -> Obstacle:
                                yaw=math.radians(round(yaw_deg, 1)) if ob.shape == "box" else 0.0)
 
 
-def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, door: tuple[float, float]) -> None:
+def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, traits: _Traits,
+             door: tuple[float, float]) -> None:
     """Place the office's pieces (rejection sampling, at most ``piece_attempts`` draws each)."""
     A, B = lay.A, lay.B
     d0, d1 = door
-    zones = [_rect_box("zone_door", "wall", max(0.0, d0 - 0.3), B - 1.0, min(A, d1 + 0.3), B)]
+    # no furniture right in front of the door: 0.25 m either side of the opening, 0.8 m deep
+    zones = [_rect_box("zone_door", "wall", max(0.0, d0 - 0.25), B - 0.8, min(A, d1 + 0.25), B)]
+    posts = [ob for ob in lay.obstacles if ob.kind == "door_frame"]  # they stand 3 cm into the office
     placed: list[list[Obstacle]] = []
     n = int(rng.integers(cfg.pieces[0], cfg.pieces[1] + 1))
-    n_low = int(rng.integers(1, 3)) if rng.random() < cfg.low_obstacle_probability else 0
-    n_low = min(n_low, n - 1)
-    pocket = rng.random() < cfg.pocket_probability
-    n_narrow = int(rng.integers(1, 3)) if rng.random() < cfg.narrow_gap_probability else 0
+    n_low, pocket, n_narrow = min(traits.low, n - 1), traits.pocket, traits.narrow
     # n pieces; when they are few, the pocket comes first, then the low ones, then the narrow gaps
     special = ((["pocket"] if pocket else []) + ["low"] * n_low + ["narrow"] * n_narrow)[:n]
-    # placed in this order: the low obstacles last, in the space the others left
-    plan = [k for k in special if k != "low"] + ["ordinary"] * (n - len(special)) + [k for k in special if k == "low"]
-    start = np.array([lay.start[:2]])
+    plan = [k for k in special if k != "low"] + [k for k in special if k == "low"] + ["ordinary"] * (n - len(special))
+    start = (lay.start[0], lay.start[1])
     r_start = cfg.robot_radius + cfg.start_clearance
     for what in plan:
         p = f"p{len(placed) + 1}"
-        for _ in range(cfg.piece_attempts):
+        # the pocket has one place to be (on the line to the goal): it gets more draws
+        for attempt in range(cfg.piece_attempts * (3 if what == "pocket" else 1)):
+            # the kind of piece is kept for a third of the attempts, so that a large one is not
+            # at once replaced by a small one that fits more often; size and place change each time
+            if attempt % max(1, cfg.piece_attempts // 3) == 0:
+                kind = _kind(rng, what)
             if what == "pocket":
                 parts, zone = _pocket(rng, cfg, p, lay)
             else:
-                parts, zone = _ordinary(rng, cfg, p, what, lay, placed), None
-            if parts and _fits(parts, placed, zones, start, r_start, A, B, cfg):
+                parts, zone = _ordinary(rng, cfg, p, what, kind, lay, placed), None
+            # a pocket also leaves no slot a robot could just enter along a wall
+            parts = _snapped(parts, A, B, _gap_band(cfg)[1] if what == "pocket" else cfg.min_gap)
+            if what == "pocket" and parts and not _line_enters(parts, lay.start[:2], lay.goal):
+                continue  # moved flush against a wall, the pocket left the line to the goal
+            if parts and _fits(parts, placed + [posts], zones, start, r_start, A, B, cfg):
                 placed.append(parts)
                 if zone is not None:
                     zones.append(zone)
@@ -469,19 +528,29 @@ def _furnish(rng: np.random.Generator, cfg: GeneratorConfig, lay: _Layout, door:
         lay.obstacles.extend(parts)
 
 
-def _ordinary(rng: np.random.Generator, cfg: GeneratorConfig, p: str, what: str, lay: _Layout,
+def _kind(rng: np.random.Generator, what: str) -> int:
+    """Which maker of its list (``_LOW``, ``_NARROW`` or ``_PIECES``) a piece of ``what`` uses."""
+    if what == "low":
+        return int(rng.integers(0, len(_LOW)))
+    if what == "narrow":
+        return int(rng.integers(0, len(_NARROW)))
+    if what == "ordinary":
+        return int(rng.choice(len(_PIECES), p=_PIECE_WEIGHTS))
+    return -1  # the pocket has its own maker
+
+
+def _ordinary(rng: np.random.Generator, cfg: GeneratorConfig, p: str, what: str, kind: int, lay: _Layout,
               placed: list[list[Obstacle]]) -> list[Obstacle]:
-    """One piece, drawn and placed: ``what`` is "ordinary", "narrow" or "low"."""
+    """One piece of maker ``kind``, drawn and placed: ``what`` is "ordinary", "narrow" or "low"."""
     A, B = lay.A, lay.B
     if what == "low":
-        parts = _LOW[int(rng.integers(0, len(_LOW)))](rng, p, cfg)
+        parts = _LOW[kind](rng, p, cfg)
         mode = "wall" if parts[0].kind == "box" and rng.random() < 0.3 else "free"
     elif what == "narrow":
-        parts = _NARROW[int(rng.integers(0, len(_NARROW)))](rng, p)
+        parts = _NARROW[kind](rng, p)
         mode = "beside" if placed and rng.random() < 0.5 else "slot"
     else:
-        weights = np.array([w for _, w, _ in _PIECES])
-        maker, _, modes = _PIECES[int(rng.choice(len(_PIECES), p=weights / weights.sum()))]
+        maker, _, modes = _PIECES[kind]
         parts = maker(rng, p)
         names = list(modes)
         mode = names[int(rng.choice(len(names), p=np.array([modes[m] for m in names]) / sum(modes.values())))]
@@ -551,10 +620,27 @@ def _pocket(rng: np.random.Generator, cfg: GeneratorConfig, p: str,
     axis = int(round(theta / (0.5 * math.pi))) % 4  # the U's depth axis: nearest of E, N, W, S
     ux, uy = [(1, 0), (0, 1), (-1, 0), (0, -1)][axis]
     vx, vy = -uy, ux
-    w_in, d_in = rng.uniform(1.0, 1.4), rng.uniform(0.8, 1.3)
-    arm, back = rng.uniform(0.35, 0.5), rng.uniform(0.5, 0.7)
-    m = rng.uniform(0.9, 2.5)  # distance from the start to the mouth's centre along the line
+    # inside 0.9-1.3 m wide (the robot and its safety distance, 0.76 m, go in) and 0.7-1.1 m deep
+    w_in, d_in = rng.uniform(0.9, 1.3), rng.uniform(0.7, 1.1)
+    arm, back = rng.uniform(0.3, 0.45), rng.uniform(0.4, 0.6)
     jitter = rng.uniform(-0.15, 0.15)
+    # the mouth's centre lies on the line, at least 0.7 m from the start, where the whole U
+    # fits in the office: each coordinate of its corners bounds m from below and above
+    depth, half_w = d_in + back, 0.5 * w_in + arm
+    m_lo, m_hi = 0.7, math.inf
+    for s0, d, jv, size, (ue, ve) in ((sx, math.cos(theta), jitter * vx, lay.A, (ux, vx)),
+                                      (sy, math.sin(theta), jitter * vy, lay.B, (uy, vy))):
+        offsets = [u * ue + v * ve for u in (0.0, depth) for v in (-half_w, half_w)]
+        lo, hi = -s0 - jv - min(offsets), size - s0 - jv - max(offsets)  # bounds of m * d
+        if abs(d) < 1e-9:
+            if lo > 0.0 or hi < 0.0:
+                return [], None
+            continue
+        a, b = (lo / d, hi / d) if d > 0 else (hi / d, lo / d)
+        m_lo, m_hi = max(m_lo, a), min(m_hi, b)
+    if m_hi < m_lo:
+        return [], None
+    m = rng.uniform(m_lo, m_hi)
     mx = sx + m * math.cos(theta) + jitter * vx
     my = sy + m * math.sin(theta) + jitter * vy
 
@@ -574,11 +660,35 @@ def _pocket(rng: np.random.Generator, cfg: GeneratorConfig, p: str,
     return parts, zone
 
 
-def _fits(parts: list[Obstacle], placed: list[list[Obstacle]], zones: list[Obstacle], start: np.ndarray,
+def _line_enters(parts: list[Obstacle], a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether the segment a-b passes inside the bounding box of ``parts`` between the parts
+    (for a U: through its mouth into the pocket)."""
+    x0, y0, x1, y1 = _group_bbox(parts)
+    line = np.asarray(a) + np.linspace(0.0, 1.0, 1001)[:, None] * (np.asarray(b) - np.asarray(a))
+    inside = (line[:, 0] > x0) & (line[:, 0] < x1) & (line[:, 1] > y0) & (line[:, 1] < y1)
+    if not inside.any():
+        return False
+    pts = line[inside]
+    return bool(np.all([p.signed_distance(pts) > 0.0 for p in parts], axis=0).any())
+
+
+def _snapped(parts: list[Obstacle], A: float, B: float, within: float) -> list[Obstacle]:
+    """The piece moved flush against any wall it is closer to than ``within`` (m)."""
+    if not parts:
+        return parts
+    x0, y0, x1, y1 = _group_bbox(parts)
+    dx = -x0 if 0.0 < x0 < within else (A - x1) if 0.0 < A - x1 < within else 0.0
+    dy = -y0 if 0.0 < y0 < within else (B - y1) if 0.0 < B - y1 < within else 0.0
+    return _moved(parts, dx, dy) if dx or dy else parts
+
+
+def _fits(parts: list[Obstacle], placed: list[list[Obstacle]], zones: list[Obstacle], start: tuple[float, float],
           r_start: float, A: float, B: float, cfg: GeneratorConfig) -> bool:
     """Whether a candidate piece keeps every rule of the family (see the module docstring)."""
+    sure = _gap_band(cfg)[1]  # a bounding-box gap this wide needs no exact gap
     for ob in parts:
-        x0, y0, x1, y1 = _bbox(ob)
+        box = _bbox(ob)
+        x0, y0, x1, y1 = box
         if x0 < -_FLUSH or y0 < -_FLUSH or x1 > A + _FLUSH or y1 > B + _FLUSH:
             return False
         if ob.shape == "box" and ob.yaw != 0.0:
@@ -588,13 +698,15 @@ def _fits(parts: list[Obstacle], placed: list[list[Obstacle]], zones: list[Obsta
             faces = (x0, y0, A - x1, B - y1)
         if not all(f <= _FLUSH or _gap_allowed(f, cfg) for f in faces):
             return False  # flush against a wall, or a real gap
-        if float(ob.signed_distance(start)[0]) < r_start:
+        if math.dist(ob.center, start) < r_start + 0.5 * math.hypot(*ob.size) \
+                and float(ob.signed_distance(np.array([start]))[0]) < r_start:
             return False
-        if any(obstacle_gap(ob, z) <= 0.0 for z in zones):
+        if any(_bbox_gap(box, _bbox(z)) <= 0.0 and obstacle_gap(ob, z) <= 0.0 for z in zones):
             return False
         for other in placed:
-            if not all(_gap_allowed(obstacle_gap(ob, q), cfg) for q in other):
-                return False
+            for q in other:
+                if _bbox_gap(box, _bbox(q)) < sure and not _gap_allowed(obstacle_gap(ob, q), cfg):
+                    return False
     return True
 
 
@@ -666,7 +778,7 @@ def _direction(lay: _Layout, angle_deg: float) -> str:
     return _COMPASS[int(round((a + 90.0 * lay.turns) / 90.0)) % 4]
 
 
-def _describe(lay: _Layout, world_gaps: int) -> str:
+def _describe(lay: _Layout, world_gaps: int, gap_range: tuple[float, float]) -> str:
     door = _direction(lay, 90.0)
     along, across = lay.beyond_size
     if lay.beyond == "corridor":
@@ -675,7 +787,8 @@ def _describe(lay: _Layout, world_gaps: int) -> str:
         far = f"a second {along:.1f} x {across:.1f} m room (goal inside it)"
     low = f", {lay.low} of them lower than the sensors" if lay.low else ""
     pocket = "a dead-end pocket facing the start" if lay.pocket else "no dead-end pocket"
-    gaps = f"{world_gaps} narrow gap{'s' if world_gaps != 1 else ''} (0.4-0.7 m)" if world_gaps else "no narrow gap"
+    span = f"{gap_range[0]:g}-{gap_range[1]:g} m"
+    gaps = f"{world_gaps} narrow gap{'s' if world_gaps != 1 else ''} ({span})" if world_gaps else "no narrow gap"
     a, b = (lay.A, lay.B) if door in ("north", "south") else (lay.B, lay.A)
     return (f"Generated {a:.1f} x {b:.1f} m office with its door in the {door} wall, opening on {far}; "
             f"{lay.pieces} pieces of furniture{low}, {pocket}, {gaps}.")
@@ -741,18 +854,19 @@ def _valid(world: World, cfg: GeneratorConfig) -> bool:
     if not free_mask(world, np.array([g[0]]), np.array([g[1]]), cfg.route_radius, reachable=True,
                      cell=cfg.planner_cell)[0, 0]:
         return False
-    return all(len(unreachable_points(world, r, robot_radius=cfg.robot_radius, cell=cfg.planner_cell)) == 0
-               for r in world.regions)
+    # the probe region holds the others (office, corridor or room2)
+    return len(unreachable_points(world, "probe", robot_radius=cfg.robot_radius, cell=cfg.planner_cell)) == 0
 
 
 def _fallback_layout(cfg: GeneratorConfig) -> _Layout:
     """A fixed world of the family (5 x 4 m office, 1.8 m corridor, three pieces against the walls)."""
     rng = np.random.default_rng(0)
+    traits = _Traits(room2=False, pocket=False, low=0, narrow=0)
     fixed = dataclasses.replace(cfg, office_length=(5.0, 5.0), office_depth=(4.0, 4.0), room2_probability=0.0,
                                 corridor_width=(1.8, 1.8), corridor_length=(9.0, 9.0), pieces=(3, 3),
                                 pocket_probability=0.0, narrow_gap_probability=0.0, low_obstacle_probability=0.0)
     for _ in range(1000):  # tests check that this finds a valid world
-        lay = _draw_layout(rng, fixed)
+        lay = _draw_layout(rng, fixed, traits)
         if lay is not None and _valid(_text(0, lay, fixed)[1], fixed):
             return lay
     raise RuntimeError("worldgen: the fallback world could not be drawn")  # pragma: no cover
@@ -760,8 +874,7 @@ def _fallback_layout(cfg: GeneratorConfig) -> _Layout:
 
 def _text(seed: int, lay: _Layout, cfg: GeneratorConfig) -> tuple[str, World]:
     fin = _final(lay)
-    draft = load_world_text(_toml(seed, fin, "", cfg), f"gen-{seed}")
-    text = _toml(seed, fin, _describe(fin, len(narrow_gaps(draft, cfg.narrow_gap))), cfg)
+    text = _toml(seed, fin, _describe(fin, len(_narrow_pairs(fin.obstacles, cfg.narrow_gap)), cfg.narrow_gap), cfg)
     return text, load_world_text(text, f"gen-{seed}")
 
 
@@ -773,19 +886,24 @@ def _check_seed(seed: object) -> int:
 
 def generate_toml(seed: int, config: GeneratorConfig = GeneratorConfig()) -> str:
     """The world file of generated world ``seed``: same seed and config, same bytes."""
-    seed = _check_seed(seed)
+    return _generate(_check_seed(seed), config)[0]
+
+
+def _generate(seed: int, config: GeneratorConfig) -> tuple[str, int]:
+    """The world file and the number of draws it took (0: none passed, the fallback world)."""
     rng = np.random.default_rng(seed)
-    for _ in range(config.world_attempts):
-        lay = _draw_layout(rng, config)
+    traits = _Traits.draw(rng, config)
+    for attempt in range(1, config.world_attempts + 1):
+        lay = _draw_layout(rng, config, traits)
         if lay is None:
             continue
         try:
             text, world = _text(seed, lay, config)
-        except WorldError:
+        except WorldError:  # pragma: no cover - every part is built inside the bounds
             continue
         if _valid(world, config):
-            return text
-    return _text(seed, _fallback_layout(config), config)[0]
+            return text, attempt
+    return _text(seed, _fallback_layout(config), config)[0], 0
 
 
 def generate_world(seed: int, config: GeneratorConfig = GeneratorConfig()) -> World:
