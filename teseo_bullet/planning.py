@@ -8,6 +8,10 @@ learned trajectories with the best possible one, and to draw random free starts.
 2. A* on the 8-connected grid (``heapq``), with an admissible octile heuristic;
 3. line-of-sight shortcutting in continuous space, so the length approaches the Euclidean
    shortest path (the grid path alone would be up to ≈ 8 % longer).
+
+The grid is built obstacle by obstacle, each evaluated only on the cells near it, so time
+and memory grow with the number of cells and each obstacle's own footprint, never with
+cells × obstacles; the grid itself is limited to :data:`MAX_GRID_CELLS` cells.
 """
 
 from __future__ import annotations
@@ -19,8 +23,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from teseo_bullet.errors import WorldError
+from teseo_bullet.errors import ConfigError, WorldError
 from teseo_bullet.world import ROBOT_RADIUS, World
+
+# Limits of the planner (docs/worlds.md, "Limits"): its grid step, and the cells of its grid
+# (≈ 25 bytes each while A* runs: 100 MB at the limit, e.g. 100 × 100 m at 0.05 m).
+MIN_CELL = 0.001  # m
+MAX_CELL = 10.0  # m
+MAX_GRID_CELLS = 4_000_000
+_SAMPLES_PER_CHUNK = 4096  # segment samples tested at once by the line-of-sight check
 
 _SQRT2 = math.sqrt(2.0)
 _MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
@@ -29,6 +40,10 @@ _MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
 
 class NoPathError(WorldError):
     """No collision-free path exists between the two points for a robot of that size."""
+
+
+class GridTooLargeError(WorldError):
+    """The world is too large for the planner's grid at the cell size asked for."""
 
 
 @dataclass(frozen=True)
@@ -61,21 +76,48 @@ def point_free(world: World, points: np.ndarray, robot_radius: float = ROBOT_RAD
     xmin, ymin, xmax, ymax = world.bounds
     inside = ((pts[:, 0] - r >= xmin) & (pts[:, 0] + r <= xmax)
               & (pts[:, 1] - r >= ymin) & (pts[:, 1] + r <= ymax))
-    return inside & (world.signed_distance(pts) >= r)
+    # only obstacles closer than r matter: the distance query looks no further
+    return inside & (world.signed_distance(pts, within=r) >= r)
 
 
-def _grid(world: World, inflate: float, cell: float) -> _Grid:
-    if not (cell > 0 and math.isfinite(cell)):
-        raise ValueError(f"cell must be a positive number of metres, got {cell!r}")
+def grid_shape(world: World, cell: float) -> tuple[int, int]:
+    """(ny, nx) of the planner's grid over ``world`` at step ``cell`` (m), checked against the limits.
+
+    Raises :class:`~teseo_bullet.errors.ConfigError` for a cell outside [MIN_CELL, MAX_CELL]
+    and :class:`GridTooLargeError` (naming the smallest cell that fits) for a grid of more
+    than :data:`MAX_GRID_CELLS` cells. Allocates nothing.
+    """
+    if not (isinstance(cell, (int, float)) and math.isfinite(cell) and MIN_CELL <= cell <= MAX_CELL):
+        raise ConfigError(f"cell: expected a grid step from {MIN_CELL:g} to {MAX_CELL:g} m, got {cell!r}")
     xmin, ymin, xmax, ymax = world.bounds
     nx = max(1, int(math.floor((xmax - xmin) / cell)))
     ny = max(1, int(math.floor((ymax - ymin) / cell)))
+    if nx * ny > MAX_GRID_CELLS:
+        raise GridTooLargeError(
+            f"{world.source}: bounds {list(world.bounds)} make a planner grid of {nx:,} x {ny:,} cells at "
+            f"{cell:g} m (at most {MAX_GRID_CELLS:,}); use a cell of at least {smallest_cell(world):.3g} m")
+    return ny, nx
+
+
+def smallest_cell(world: World) -> float:
+    """The smallest grid step (m, at least 0.05) whose grid over ``world`` stays within MAX_GRID_CELLS."""
+    xmin, ymin, xmax, ymax = world.bounds
+    need = math.sqrt((xmax - xmin) * (ymax - ymin) / MAX_GRID_CELLS) * 1.01
+    return max(0.05, float(f"{need:.3g}"))
+
+
+def _grid(world: World, inflate: float, cell: float) -> _Grid:
+    ny, nx = grid_shape(world, cell)
+    xmin, ymin, xmax, ymax = world.bounds
     x0 = xmin + 0.5 * ((xmax - xmin) - (nx - 1) * cell)  # centre the lattice in the bounds
     y0 = ymin + 0.5 * ((ymax - ymin) - (ny - 1) * cell)
     xs = x0 + cell * np.arange(nx)
     ys = y0 + cell * np.arange(ny)
-    gx, gy = np.meshgrid(xs, ys)
-    free = point_free(world, np.column_stack([gx.ravel(), gy.ravel()]), inflate, 0.0).reshape(ny, nx)
+    # the same test as point_free, cell by cell: the disc inside the bounds, no obstacle
+    # closer than `inflate` (each obstacle evaluated only on the cells near it)
+    inside = ((((xs - inflate) >= xmin) & ((xs + inflate) <= xmax))[None, :]
+              & (((ys - inflate) >= ymin) & ((ys + inflate) <= ymax))[:, None])
+    free = inside & (world.signed_distance_grid(xs, ys, within=inflate) >= inflate)
     return _Grid(x0, y0, cell, free)
 
 
@@ -150,8 +192,17 @@ def _visible(world: World, a: tuple[float, float] | np.ndarray, b: tuple[float, 
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     n = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (0.25 * cell))) + 1)
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    return bool(point_free(world, a + t * (b - a), inflate).all())
+    step = 1.0 / (n - 1)
+    i, chunk = 0, 64
+    while i < n:  # in growing chunks from a, stopping at the first blocked sample
+        # np.linspace(0, 1, n)[i:j], bit for bit, without building all of it
+        t = np.arange(i, min(n, i + chunk), dtype=float) * step
+        if i + len(t) == n:
+            t[-1] = 1.0
+        if not point_free(world, a + t[:, None] * (b - a), inflate).all():
+            return False
+        i, chunk = i + len(t), min(2 * chunk, _SAMPLES_PER_CHUNK)
+    return True
 
 
 def _shortcut(world: World, pts: np.ndarray, inflate: float, cell: float) -> np.ndarray:
@@ -169,13 +220,33 @@ def _shortcut(world: World, pts: np.ndarray, inflate: float, cell: float) -> np.
     out = [0]
     i = 0
     while i < len(pts) - 1:
+        # most long segments are blocked near their start: find those in one batch first
+        early = _blocked_near_start(world, pts[i], pts[i + 2:], inflate, cell)
         j = len(pts) - 1
-        while j > i + 1 and not _visible(world, pts[i], pts[j], inflate, cell):
+        while j > i + 1 and (early[j - i - 2] or not _visible(world, pts[i], pts[j], inflate, cell)):
             j -= 1
         out.append(j)
         i = j
     pts = pts[out]
     return _tighten(world, pts, inflate, cell)
+
+
+def _blocked_near_start(world: World, a: np.ndarray, bs: np.ndarray, inflate: float, cell: float) -> np.ndarray:
+    """For each end in ``bs`` (M, 2), whether one of the first samples that ``_visible(a, b)``
+    tests (its first chunk, the very same points) is blocked: then a-b is not visible."""
+    if not len(bs):
+        return np.zeros(0, dtype=bool)
+    k = 64  # _visible's first chunk
+    delta = bs - a
+    n = np.maximum(2, np.ceil(np.hypot(delta[:, 0], delta[:, 1]) / (0.25 * cell)).astype(np.int64) + 1)
+    m = np.minimum(n, k)
+    # t[j, i] = i / (n_j - 1) for the first m_j samples (the last of a short segment is 1.0),
+    # then repeated: a duplicate sample changes nothing
+    index = np.minimum(np.arange(k)[None, :], (m - 1)[:, None])
+    t = index.astype(float) * (1.0 / (n - 1))[:, None]
+    t[index == (n - 1)[:, None]] = 1.0
+    samples = a + t[:, :, None] * delta[:, None, :]
+    return ~point_free(world, samples.reshape(-1, 2), inflate).reshape(len(bs), k).all(axis=1)
 
 
 def _tighten(world: World, pts: np.ndarray, inflate: float, cell: float, sweeps: int = 40) -> np.ndarray:
@@ -226,6 +297,7 @@ def shortest_path(world: World, start_xy: tuple[float, float], goal_xy: tuple[fl
     :class:`NoPathError` (a WorldError) when the two points are not connected.
     """
     inflate = robot_radius + clearance
+    grid_shape(world, cell)  # within the limits before any work
     s_xy = (float(start_xy[0]), float(start_xy[1]))
     g_xy = (float(goal_xy[0]), float(goal_xy[1]))
     for what, xy in (("start", s_xy), ("goal", g_xy)):

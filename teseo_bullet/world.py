@@ -46,6 +46,19 @@ _GOAL_KEYS = ("x", "y")
 _OBSTACLE_KEYS = ("name", "kind", "shape", "center", "size", "diameter", "height", "yaw_deg")
 _TOL = 1e-9  # m, geometric slack for "inside the bounds" so touching the bound is allowed
 
+# Limits of a world file (docs/worlds.md, "Limits"). Beyond them the numbers stop meaning
+# anything for a 0.46 m robot, or the float arithmetic and the memory of the planner and the
+# simulator stop coping with them; a file outside them is refused on load.
+MAX_COORDINATE = 10_000.0  # m, |x| and |y| of every bound, centre, region, start and goal
+MIN_SIZE = 0.001  # m, the smallest length, width, diameter or height of an obstacle
+MAX_HEIGHT = 100.0  # m, the tallest obstacle
+MAX_GOAL_RADIUS = 100.0  # m
+MAX_ANGLE_DEG = 3600.0  # |heading_deg| and |yaw_deg|: ten turns either way
+MAX_OBSTACLES = 100_000  # per world, after `extends`
+MAX_FILE_BYTES = 64 * 2**20  # one world file
+MAX_NAME_CHARS = 200  # names of worlds, obstacles and regions
+MAX_DESCRIPTION_CHARS = 2000
+
 
 @dataclass(frozen=True)
 class Obstacle:
@@ -80,14 +93,180 @@ class Obstacle:
         """
         p = np.asarray(points, dtype=float).reshape(-1, 2) - np.asarray(self.center)
         if self.shape == "cylinder":
-            return np.hypot(p[:, 0], p[:, 1]) - 0.5 * self.size[0]
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        # rotate the points into the box's frame (inverse rotation)
-        lx = np.abs(c * p[:, 0] + s * p[:, 1]) - 0.5 * self.size[0]
-        ly = np.abs(-s * p[:, 0] + c * p[:, 1]) - 0.5 * self.size[1]
-        outside = np.hypot(np.maximum(lx, 0.0), np.maximum(ly, 0.0))
-        inside = np.minimum(np.maximum(lx, ly), 0.0)
-        return outside + inside
+            return _circle_distance(p[:, 0], p[:, 1], 0.5 * self.size[0])
+        return _box_distance(p[:, 0], p[:, 1], math.cos(self.yaw), math.sin(self.yaw),
+                             0.5 * self.size[0], 0.5 * self.size[1])
+
+
+def _box_distance(dx: Any, dy: Any, c: Any, s: Any, hx: Any, hy: Any) -> np.ndarray:
+    """Exact signed distance to a box of half-sizes (hx, hy) turned by (cos, sin) = (c, s),
+    from points at offset (dx, dy) from its centre; every argument broadcasts.
+
+    The one formula behind every distance to a box (an obstacle's, a world's, a planner
+    grid's), so they agree bit for bit.
+    """
+    # rotate the points into the box's frame (inverse rotation)
+    lx = np.abs(c * dx + s * dy) - hx
+    ly = np.abs(-s * dx + c * dy) - hy
+    outside = np.hypot(np.maximum(lx, 0.0), np.maximum(ly, 0.0))
+    inside = np.minimum(np.maximum(lx, ly), 0.0)
+    return outside + inside
+
+
+def _circle_distance(dx: Any, dy: Any, r: Any) -> np.ndarray:
+    """Exact signed distance to a circle of radius r from points at offset (dx, dy) from its centre."""
+    return np.hypot(dx, dy) - r
+
+
+# Distances are computed in blocks of at most this many (point, obstacle) pairs, so that
+# memory stays bounded (a few MB) however many points and obstacles there are.
+_PAIRS_PER_BLOCK = 1 << 18
+_MAX_BUCKETS = 1 << 22  # cells of a bucket index (see _Buckets)
+_MAX_MEMBERS = 1 << 23  # (bucket, obstacle) entries of a bucket index
+
+
+@dataclass(frozen=True)
+class _Buckets:
+    """A uniform grid of square buckets over the obstacles, each listing the obstacles whose
+    bounding box, grown by a distance w, overlaps it: the obstacles closer than w to a point
+    are all listed in the point's bucket."""
+
+    origin: np.ndarray  # (2,) corner of bucket (0, 0)
+    size: float  # m, side of a bucket
+    nx: int
+    ny: int
+    start: np.ndarray  # (nx * ny + 1,) bucket k lists members[start[k]:start[k + 1]]
+    members: np.ndarray  # obstacle indices, bucket after bucket
+
+    @property
+    def last(self) -> np.ndarray:
+        return np.array([self.nx - 1, self.ny - 1], dtype=float)
+
+    def of(self, pts: np.ndarray) -> np.ndarray:
+        """The bucket of each (N, 2) point; points outside the grid take the nearest edge bucket
+        (no obstacle is within w of them, so any bucket gives a value >= w)."""
+        # clipped at 0 first, so truncating is flooring (as the members were placed)
+        i = np.minimum(np.maximum((pts - self.origin) / self.size, 0.0), self.last).astype(np.int64)
+        return i[:, 1] * self.nx + i[:, 0]
+
+
+@dataclass(frozen=True)
+class _ObstacleArrays:
+    """A world's obstacles as flat arrays in world order, with their axis-aligned bounding
+    boxes, for vectorised distances (bucket indices are built on demand, per distance).
+
+    A cylinder is stored as a box of half-sizes 0 turned by 0, less its radius: that gives
+    ``hypot(dx, dy) - r`` bit for bit, so one formula serves both shapes.
+    """
+
+    params: np.ndarray  # (n, 7): centre x, y; cos, sin of the yaw; half length, half width; radius
+    lo: np.ndarray  # (n, 2) bounding box corners
+    hi: np.ndarray
+    buckets: dict[float, _Buckets] = field(default_factory=dict, compare=False, hash=False)
+
+    @classmethod
+    def of(cls, obstacles: tuple[Obstacle, ...]) -> _ObstacleArrays:
+        params = np.zeros((len(obstacles), 7))
+        ext = np.zeros((len(obstacles), 2))
+        for k, o in enumerate(obstacles):
+            if o.shape == "box":
+                c, s = math.cos(o.yaw), math.sin(o.yaw)
+                hx, hy = 0.5 * o.size[0], 0.5 * o.size[1]
+                params[k] = (o.center[0], o.center[1], c, s, hx, hy, 0.0)
+                ext[k] = (abs(c) * hx + abs(s) * hy, abs(s) * hx + abs(c) * hy)
+            else:
+                params[k] = (o.center[0], o.center[1], 1.0, 0.0, 0.0, 0.0, 0.5 * o.size[0])
+                ext[k] = 0.5 * o.size[0]
+        return cls(params=params, lo=params[:, :2] - ext, hi=params[:, :2] + ext)
+
+    def pairs(self, px: np.ndarray, py: np.ndarray, ob: np.ndarray) -> np.ndarray:
+        """Signed distance from each point (px, py) to obstacle ``ob``, element by element."""
+        q = self.params[ob]
+        return _box_distance(px - q[..., 0], py - q[..., 1], q[..., 2], q[..., 3], q[..., 4], q[..., 5]) - q[..., 6]
+
+    def each(self, point: tuple[float, float]) -> np.ndarray:
+        """(n,) signed distance from one point to every obstacle, in world order."""
+        return self.pairs(float(point[0]), float(point[1]), np.arange(len(self.lo)))
+
+    def nearest(self, pts: np.ndarray, within: float | None) -> np.ndarray:
+        """(N,) distance to the nearest obstacle; see :meth:`World.signed_distance`."""
+        d = np.full(len(pts), np.inf)
+        if not len(self.lo) or not len(pts):
+            return d
+        if within is None:  # every obstacle, a block of points at a time
+            ob = np.arange(len(self.lo))
+            rows = max(1, _PAIRS_PER_BLOCK // len(ob))
+            for a in range(0, len(pts), rows):
+                p = pts[a:a + rows]
+                d[a:a + len(p)] = self.pairs(p[:, 0, None], p[:, 1, None], ob[None, :]).min(axis=1)
+            return d
+        # only the obstacles listed in each point's bucket, in blocks of pairs
+        index = self._buckets(float(within))
+        bucket = index.of(pts)
+        first, count = index.start[bucket], index.start[bucket + 1] - index.start[bucket]
+        ends = np.cumsum(count)
+        a = 0
+        while a < len(pts):  # points a..b-1 make at most _PAIRS_PER_BLOCK pairs (or b = a + 1)
+            done = int(ends[a - 1]) if a else 0
+            b = max(a + 1, int(np.searchsorted(ends, done + _PAIRS_PER_BLOCK, side="right")))
+            cnt = count[a:b]
+            begin = ends[a:b] - cnt - done  # where each point's pairs begin
+            n = int(ends[b - 1]) - done
+            if n:
+                point = np.repeat(np.arange(a, b), cnt)
+                ob = index.members[np.arange(n) + np.repeat(first[a:b] - begin, cnt)]
+                sd = self.pairs(pts[point, 0], pts[point, 1], ob)
+                has = cnt > 0
+                d[a:b][has] = np.minimum.reduceat(sd, begin[has])
+            a = b
+        return d
+
+    def _buckets(self, within: float) -> _Buckets:
+        if within in self.buckets:
+            return self.buckets[within]
+        grow = within + 1e-6 * (1.0 + within)  # a hair more, against rounding
+        glo, ghi = self.lo - grow, self.hi + grow
+        origin = glo.min(axis=0)
+        span = np.maximum(ghi.max(axis=0) - origin, 1e-9)
+        # about one obstacle per bucket, never smaller than a typical (grown) obstacle
+        size = max(float(np.median((ghi - glo).max(axis=1))), math.sqrt(span[0] * span[1] / len(self.lo)))
+        while True:
+            nx, ny = (int(v) for v in np.floor(span / size) + 1)
+            i0 = np.floor((glo - origin) / size).astype(np.int64)
+            i1 = np.minimum(np.floor((ghi - origin) / size).astype(np.int64), [nx - 1, ny - 1])
+            wide = i1 - i0 + 1
+            per = wide[:, 0] * wide[:, 1]
+            if nx * ny <= _MAX_BUCKETS and int(per.sum()) <= _MAX_MEMBERS:
+                break
+            size *= 2.0
+        owner = np.repeat(np.arange(len(per)), per)
+        k = np.arange(int(per.sum())) - np.repeat(np.cumsum(per) - per, per)
+        ix = i0[owner, 0] + k % wide[owner, 0]
+        iy = i0[owner, 1] + k // wide[owner, 0]
+        cell = iy * nx + ix
+        order = np.argsort(cell, kind="stable")
+        start = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=nx * ny))])
+        index = _Buckets(origin=origin, size=size, nx=nx, ny=ny, start=start, members=owner[order])
+        self.buckets[within] = index
+        return index
+
+    def grid(self, xs: np.ndarray, ys: np.ndarray, within: float) -> np.ndarray:
+        """(len(ys), len(xs)) distances on ``meshgrid(xs, ys)`` (both ascending) for the points
+        closer than ``within`` to an obstacle, exact there; ``inf`` elsewhere.
+
+        Each obstacle is evaluated only on the cells inside its bounding box grown by
+        ``within``: time and memory grow with the grid and each obstacle's own footprint.
+        """
+        d = np.full((len(ys), len(xs)), np.inf)
+        grow = within + 1e-6 * (1.0 + within)
+        i0 = np.searchsorted(xs, self.lo[:, 0] - grow, side="left")
+        i1 = np.searchsorted(xs, self.hi[:, 0] + grow, side="right")
+        j0 = np.searchsorted(ys, self.lo[:, 1] - grow, side="left")
+        j1 = np.searchsorted(ys, self.hi[:, 1] + grow, side="right")
+        for k in np.flatnonzero((i1 > i0) & (j1 > j0)):
+            block = d[j0[k]:j1[k], i0[k]:i1[k]]
+            np.minimum(block, self.pairs(xs[None, i0[k]:i1[k]], ys[j0[k]:j1[k], None], k), out=block)
+        return d
 
 
 @dataclass(frozen=True)
@@ -116,37 +295,31 @@ class World:
         """(kind, CCW polygon) of every obstacle, in file order, for plotting."""
         return [(ob.kind, ob.footprint()) for ob in self.obstacles]
 
-    def signed_distance(self, points: np.ndarray) -> np.ndarray:
+    def signed_distance(self, points: np.ndarray, *, within: float | None = None) -> np.ndarray:
         """Distance (m) from each (N, 2) point to the nearest obstacle, negative inside one.
 
-        ``inf`` everywhere for a world without obstacles.
+        ``inf`` everywhere for a world without obstacles. With ``within`` (m), only the
+        obstacles closer than that are looked for: a distance below ``within`` is exact, any
+        other is reported as some value >= ``within`` (``inf`` when no obstacle's bounding
+        box is that close), which is all a free-space test needs and is much faster among
+        many obstacles. Memory stays bounded either way (the pairs are taken in blocks).
         """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        d = np.full(len(pts), np.inf)
-        box_c, box_half, box_cs, cyl_c, cyl_r = self._distance_arrays
-        if len(box_c):  # every box at once: (N, B) in the boxes' own frames
-            dx = pts[:, None, 0] - box_c[None, :, 0]
-            dy = pts[:, None, 1] - box_c[None, :, 1]
-            lx = np.abs(box_cs[:, 0] * dx + box_cs[:, 1] * dy) - box_half[:, 0]
-            ly = np.abs(-box_cs[:, 1] * dx + box_cs[:, 0] * dy) - box_half[:, 1]
-            sd = np.hypot(np.maximum(lx, 0.0), np.maximum(ly, 0.0)) + np.minimum(np.maximum(lx, ly), 0.0)
-            np.minimum(d, sd.min(axis=1), out=d)
-        if len(cyl_c):
-            sd = np.hypot(pts[:, None, 0] - cyl_c[None, :, 0], pts[:, None, 1] - cyl_c[None, :, 1]) - cyl_r
-            np.minimum(d, sd.min(axis=1), out=d)
-        return d
+        return self._distance_arrays.nearest(pts, within)
+
+    def signed_distance_grid(self, xs: np.ndarray, ys: np.ndarray, within: float) -> np.ndarray:
+        """Distances on the grid ``meshgrid(xs, ys)`` (ascending), (len(ys), len(xs)): exact
+        where an obstacle is closer than ``within``, ``inf`` elsewhere.
+
+        The same values as :meth:`signed_distance` with ``within``, bit for bit, at a cost
+        that grows with the grid and with each obstacle's own footprint.
+        """
+        return self._distance_arrays.grid(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float), float(within))
 
     @functools.cached_property
-    def _distance_arrays(self) -> tuple[np.ndarray, ...]:
-        # the obstacles as flat arrays, built once per World, for the vectorised distance
-        boxes = [o for o in self.obstacles if o.shape == "box"]
-        cyls = [o for o in self.obstacles if o.shape == "cylinder"]
-        box_c = np.array([o.center for o in boxes], dtype=float).reshape(-1, 2)
-        box_half = 0.5 * np.array([o.size for o in boxes], dtype=float).reshape(-1, 2)
-        box_cs = np.array([(math.cos(o.yaw), math.sin(o.yaw)) for o in boxes], dtype=float).reshape(-1, 2)
-        cyl_c = np.array([o.center for o in cyls], dtype=float).reshape(-1, 2)
-        cyl_r = 0.5 * np.array([o.size[0] for o in cyls], dtype=float)
-        return box_c, box_half, box_cs, cyl_c, cyl_r
+    def _distance_arrays(self) -> _ObstacleArrays:
+        # the obstacles as flat arrays, built once per World, for the vectorised distances
+        return _ObstacleArrays.of(self.obstacles)
 
     def region(self, name: str) -> tuple[float, float, float, float]:
         """The rectangle of region ``name``; a WorldError naming the known regions otherwise."""
@@ -163,7 +336,7 @@ class World:
         describes the changed world.
         """
         g = (float(goal[0]), float(goal[1]))
-        _check_pose_free(self.source, "goal", g, self.bounds, self.obstacles)
+        _check_pose_free(self.source, "goal", g, self.bounds, self.obstacles, self._distance_arrays)
         return dataclasses.replace(self, goal=g)
 
     def with_start(self, start: tuple[float, float, float]) -> World:
@@ -171,7 +344,7 @@ class World:
         s = (float(start[0]), float(start[1]), float(start[2]))
         if not all(math.isfinite(v) for v in s):
             raise WorldError(f"{self.source}: start: expected finite numbers, got {list(s)}")
-        _check_pose_free(self.source, "start", s[:2], self.bounds, self.obstacles)
+        _check_pose_free(self.source, "start", s[:2], self.bounds, self.obstacles, self._distance_arrays)
         return dataclasses.replace(self, start=s)
 
     # -- exports -------------------------------------------------------------------------
@@ -294,19 +467,25 @@ class _Layer:
 def _read_layers(data: bytes, label: str, base_dir: Path | None, *, default_name: str,
                  seen: tuple[Path, ...]) -> list[_Layer]:
     """Parse a file and, recursively, the files it extends; returns base first."""
+    if len(data) > MAX_FILE_BYTES:
+        raise WorldError(f"{label}: {len(data):,} bytes; a world file holds at most {MAX_FILE_BYTES:,}")
     try:
         raw = tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError as exc:
         raise WorldError(f"{label}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise WorldError(f"{label}: TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise WorldError(f"{label}: TOML syntax error: arrays or tables nested too deeply") from None
+    except ValueError as exc:  # an integer literal of more than 4,300 digits
+        raise WorldError(f"{label}: TOML value out of range: {exc}".split(";")[0]) from None
     _check_keys(label, "", raw, _TOP_KEYS)
     layer = _Layer(label, data, raw, default_name)
     if "extends" not in raw:
         return [layer]
     ext = raw["extends"]
     if not isinstance(ext, str) or not ext:
-        raise WorldError(f"{label}: extends: expected a built-in world name or a path, got {ext!r}")
+        raise WorldError(f"{label}: extends: expected a built-in world name or a path, got {_show(ext)}")
     base_path = _resolve_extends(label, ext, base_dir)
     key = base_path.resolve()
     if key in seen:
@@ -353,6 +532,7 @@ def _build(layers: list[_Layer], source: str) -> World:
     regions: dict[str, tuple[float, float, float, float]] = {}
     region_where: dict[str, str] = {}
     obstacles: list[tuple[Obstacle, str, int]] = []  # (obstacle, file label, index in that file)
+    seen_names: dict[str, tuple[str, int]] = {}  # obstacle name -> (file label, index in that file)
 
     for layer in layers:
         raw, lab = layer.raw, layer.label
@@ -362,49 +542,55 @@ def _build(layers: list[_Layer], source: str) -> World:
             if layer is top:
                 name = checked
         if "description" in raw:
-            checked = _string(lab, "description", raw["description"], allow_empty=True)
+            checked = _string(lab, "description", raw["description"], allow_empty=True, limit=MAX_DESCRIPTION_CHARS)
             if layer is top:
                 description = checked
         if "bounds" in raw:
             bounds = _rect(lab, "bounds", raw["bounds"])
             where["bounds"] = lab
         if "goal_radius" in raw:
-            goal_radius = _number(lab, "goal_radius", raw["goal_radius"], positive=True)
+            goal_radius = _number(lab, "goal_radius", raw["goal_radius"], positive=True, limit=MAX_GOAL_RADIUS)
         if "start" in raw:
             t = _table(lab, "start", raw["start"], _START_KEYS, required=_START_KEYS)
-            start = (_number(lab, "start.x", t["x"]), _number(lab, "start.y", t["y"]),
-                     math.radians(_number(lab, "start.heading_deg", t["heading_deg"])))
+            start = (_coordinate(lab, "start.x", t["x"]), _coordinate(lab, "start.y", t["y"]),
+                     math.radians(_angle(lab, "start.heading_deg", t["heading_deg"])))
             where["start"] = lab
         if "goal" in raw:
             t = _table(lab, "goal", raw["goal"], _GOAL_KEYS, required=_GOAL_KEYS)
-            goal = (_number(lab, "goal.x", t["x"]), _number(lab, "goal.y", t["y"]))
+            goal = (_coordinate(lab, "goal.x", t["x"]), _coordinate(lab, "goal.y", t["y"]))
             where["goal"] = lab
         if "regions" in raw:
             regs = raw["regions"]
             if not isinstance(regs, dict):
-                raise WorldError(f"{lab}: regions: expected a table of name = [xmin, ymin, xmax, ymax], got {regs!r}")
+                raise WorldError(f"{lab}: regions: expected a table of name = [xmin, ymin, xmax, ymax], got {_show(regs)}")
             for rname, rect in regs.items():
+                _string(lab, f"regions.{_show(rname)}", rname)  # a name fit for one-line messages
                 regions[rname] = _rect(lab, f"regions.{rname}", rect)
                 region_where[rname] = lab
         if "remove" in raw:
             rem = raw["remove"]
             if not isinstance(rem, list) or not all(isinstance(r, str) for r in rem):
-                raise WorldError(f"{lab}: remove: expected a list of obstacle names, got {rem!r}")
-            names = [o.name for o, _, _ in obstacles]
+                raise WorldError(f"{lab}: remove: expected a list of obstacle names, got {_show(rem)}")
             for r in rem:
-                if r not in names:
-                    raise WorldError(f"{lab}: remove: no obstacle {r!r} in the base world{_suggest(r, names)}")
-            obstacles = [t for t in obstacles if t[0].name not in rem]
+                if r not in seen_names:
+                    raise WorldError(f"{lab}: remove: no obstacle {_show(r)} in the base world{_suggest(r, seen_names)}")
+            gone = set(rem)
+            obstacles = [t for t in obstacles if t[0].name not in gone]
+            seen_names = {n: w for n, w in seen_names.items() if n not in gone}
         if "obstacle" in raw:
             obs = raw["obstacle"]
             if not isinstance(obs, list):
-                raise WorldError(f"{lab}: obstacle: expected an array of tables ([[obstacle]]), got {obs!r}")
+                raise WorldError(f"{lab}: obstacle: expected an array of tables ([[obstacle]]), got {_show(obs)}")
+            if len(obstacles) + len(obs) > MAX_OBSTACLES:
+                raise WorldError(f"{lab}: obstacle: {len(obstacles) + len(obs):,} obstacles; a world holds at most "
+                                 f"{MAX_OBSTACLES:,}")
             for i, ob_raw in enumerate(obs):
                 ob = _obstacle(lab, i, ob_raw)
-                for other, olab, oi in obstacles:
-                    if other.name == ob.name:
-                        raise WorldError(f"{lab}: obstacle[{i}].name: duplicate name {ob.name!r}"
-                                         f" (also obstacle[{oi}] of {olab})")
+                if ob.name in seen_names:  # a dict: linear in the number of obstacles
+                    olab, oi = seen_names[ob.name]
+                    raise WorldError(f"{lab}: obstacle[{i}].name: duplicate name {ob.name!r}"
+                                     f" (also obstacle[{oi}] of {olab})")
+                seen_names[ob.name] = (lab, i)
                 obstacles.append((ob, lab, i))
 
     for key, value in (("bounds", bounds), ("start", start), ("goal", goal)):
@@ -412,7 +598,13 @@ def _build(layers: list[_Layer], source: str) -> World:
             raise WorldError(f"{top.label}: {key}: missing (required, here or in the world it extends)")
     assert bounds is not None and start is not None and goal is not None
     xmin, ymin, xmax, ymax = bounds
-    for ob, lab, i in obstacles:
+    obstacle_tuple = tuple(o for o, _, _ in obstacles)
+    arrays = _ObstacleArrays.of(obstacle_tuple)
+    # the exact footprint test only for the obstacles whose bounding box comes near the bounds
+    near = ((arrays.lo[:, 0] < xmin + 1e-6) | (arrays.hi[:, 0] > xmax - 1e-6)
+            | (arrays.lo[:, 1] < ymin + 1e-6) | (arrays.hi[:, 1] > ymax - 1e-6))
+    for k in np.flatnonzero(near):
+        ob, lab, i = obstacles[k]
         fp = ob.footprint()
         if (fp[:, 0].min() < xmin - _TOL or fp[:, 0].max() > xmax + _TOL
                 or fp[:, 1].min() < ymin - _TOL or fp[:, 1].max() > ymax + _TOL):
@@ -422,33 +614,32 @@ def _build(layers: list[_Layer], source: str) -> World:
     for rname, rect in regions.items():
         if rect[0] < xmin - _TOL or rect[1] < ymin - _TOL or rect[2] > xmax + _TOL or rect[3] > ymax + _TOL:
             raise WorldError(f"{region_where[rname]}: regions.{rname}: {list(rect)} is outside the bounds {list(bounds)}")
-    obstacle_tuple = tuple(o for o, _, _ in obstacles)
-    _check_pose_free(where["start"], "start", start[:2], bounds, obstacle_tuple)
-    _check_pose_free(where["goal"], "goal", goal, bounds, obstacle_tuple)
+    _check_pose_free(where["start"], "start", start[:2], bounds, obstacle_tuple, arrays)
+    _check_pose_free(where["goal"], "goal", goal, bounds, obstacle_tuple, arrays)
     return World(name=name, source=source, sha256=digest, bounds=bounds, obstacles=obstacle_tuple,
                  start=start, goal=goal, goal_radius=goal_radius, regions=regions, description=description)
 
 
-def _check_pose_free(label: str, key: str, xy: tuple[float, float],
-                     bounds: tuple[float, float, float, float], obstacles: tuple[Obstacle, ...]) -> None:
+def _check_pose_free(label: str, key: str, xy: tuple[float, float], bounds: tuple[float, float, float, float],
+                     obstacles: tuple[Obstacle, ...], arrays: _ObstacleArrays) -> None:
     x, y = xy
     xmin, ymin, xmax, ymax = bounds
     if not (xmin <= x <= xmax and ymin <= y <= ymax):
         raise WorldError(f"{label}: {key}: ({x:g}, {y:g}) is outside the bounds {list(bounds)}")
-    p = np.array([[x, y]])
-    for ob in obstacles:
-        d = float(ob.signed_distance(p)[0])
-        if d < ROBOT_RADIUS:
-            what = "inside" if d < 0 else f"{d:.3f} m from"
-            raise WorldError(f"{label}: {key}: ({x:g}, {y:g}) is {what} obstacle {ob.name!r}; "
-                             f"the robot (radius {ROBOT_RADIUS} m) could not stand there")
+    d = arrays.each((x, y))
+    close = np.flatnonzero(d < ROBOT_RADIUS)
+    if len(close):  # the first in the file's order, as a reader would look for it
+        k = int(close[0])
+        what = "inside" if d[k] < 0 else f"{float(d[k]):.3f} m from"
+        raise WorldError(f"{label}: {key}: ({x:g}, {y:g}) is {what} obstacle {obstacles[k].name!r}; "
+                         f"the robot (radius {ROBOT_RADIUS} m) could not stand there")
 
 
 def _obstacle(lab: str, i: int, raw: Any) -> Obstacle:
     if not isinstance(raw, dict):
-        raise WorldError(f"{lab}: obstacle[{i}]: expected a table, got {raw!r}")
+        raise WorldError(f"{lab}: obstacle[{i}]: expected a table, got {_show(raw)}")
     where = f"obstacle[{i}]"
-    if isinstance(raw.get("name"), str) and raw["name"]:
+    if _plain_name(raw.get("name")):
         where += f' "{raw["name"]}"'
     _check_keys(lab, where, raw, _OBSTACLE_KEYS)
     for key in ("name", "kind", "center"):
@@ -457,22 +648,23 @@ def _obstacle(lab: str, i: int, raw: Any) -> Obstacle:
     name = _string(lab, f"{where}.name", raw["name"])
     kind = _choice(lab, f"{where}.kind", raw["kind"], KINDS)
     shape = _choice(lab, f"{where}.shape", raw.get("shape", "box"), SHAPES)
-    center = _pair(lab, f"{where}.center", raw["center"], positive=False)
+    center = _pair(lab, f"{where}.center", raw["center"], positive=False, limit=MAX_COORDINATE)
     if shape == "box":
         if "diameter" in raw:
             raise WorldError(f"{lab}: {where}.diameter: only for shape = \"cylinder\"; a box takes size = [length, width]")
         if "size" not in raw:
             raise WorldError(f"{lab}: {where}: missing key 'size' (a box takes size = [length, width] in m)")
-        size = _pair(lab, f"{where}.size", raw["size"], positive=True)
+        size = _pair(lab, f"{where}.size", raw["size"], positive=True, least=MIN_SIZE, limit=2 * MAX_COORDINATE)
     else:
         if "size" in raw:
             raise WorldError(f"{lab}: {where}.size: only for shape = \"box\"; a cylinder takes diameter = D")
         if "diameter" not in raw:
             raise WorldError(f"{lab}: {where}: missing key 'diameter' (a cylinder takes diameter = D in m)")
-        d = _number(lab, f"{where}.diameter", raw["diameter"], positive=True)
+        d = _number(lab, f"{where}.diameter", raw["diameter"], positive=True, least=MIN_SIZE, limit=2 * MAX_COORDINATE)
         size = (d, d)
-    height = _number(lab, f"{where}.height", raw.get("height", DEFAULT_HEIGHT[kind]), positive=True)
-    yaw = math.radians(_number(lab, f"{where}.yaw_deg", raw.get("yaw_deg", 0.0)))
+    height = _number(lab, f"{where}.height", raw.get("height", DEFAULT_HEIGHT[kind]), positive=True,
+                     least=MIN_SIZE, limit=MAX_HEIGHT)
+    yaw = math.radians(_angle(lab, f"{where}.yaw_deg", raw.get("yaw_deg", 0.0)))
     return Obstacle(name=name, kind=kind, shape=shape, center=center, size=size, height=height, yaw=yaw)
 
 
@@ -492,7 +684,7 @@ def _check_keys(lab: str, where: str, table: dict[str, Any], known: tuple[str, .
 
 def _table(lab: str, key: str, value: Any, known: tuple[str, ...], required: tuple[str, ...]) -> dict[str, Any]:
     if not isinstance(value, dict):
-        raise WorldError(f"{lab}: {key}: expected a table ({', '.join(known)}), got {value!r}")
+        raise WorldError(f"{lab}: {key}: expected a table ({', '.join(known)}), got {_show(value)}")
     _check_keys(lab, key, value, known)
     for r in required:
         if r not in value:
@@ -500,17 +692,36 @@ def _table(lab: str, key: str, value: Any, known: tuple[str, ...], required: tup
     return value
 
 
-def _string(lab: str, key: str, value: Any, *, allow_empty: bool = False) -> str:
-    if not isinstance(value, str) or (not value and not allow_empty):
-        raise WorldError(f"{lab}: {key}: expected a non-empty string, got {value!r}")
+def _plain_name(value: Any, limit: int = MAX_NAME_CHARS) -> bool:
+    # a text that fits in a one-line message: no control characters (newlines, tabs, ...)
+    return (isinstance(value, str) and 0 < len(value) <= limit
+            and not any(ord(c) < 32 or 127 <= ord(c) < 160 for c in value))
+
+
+def _string(lab: str, key: str, value: Any, *, allow_empty: bool = False, limit: int = MAX_NAME_CHARS) -> str:
+    if isinstance(value, str) and not value and allow_empty:
+        return value
+    if not isinstance(value, str) or not value:
+        raise WorldError(f"{lab}: {key}: expected a non-empty string, got {_show(value)}")
+    if not _plain_name(value, limit):
+        raise WorldError(f"{lab}: {key}: expected at most {limit} characters and no control characters "
+                         f"(newlines, tabs), got {_show(value)}")
     return value
 
 
 def _choice(lab: str, key: str, value: Any, choices: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in choices:
         hint = _suggest(value, choices) if isinstance(value, str) else ""
-        raise WorldError(f"{lab}: {key}: expected one of {', '.join(choices)}, got {value!r}{hint}")
+        raise WorldError(f"{lab}: {key}: expected one of {', '.join(choices)}, got {_show(value)}{hint}")
     return value
+
+
+def _show(value: Any) -> str:
+    """``repr`` of a value for a one-line message, shortened when long (a 400-digit integer)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value)
+    return text if len(text) <= 80 else f"{text[:60]}... ({len(text)} characters)"
 
 
 def _is_number(v: Any) -> bool:
@@ -518,27 +729,60 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _number(lab: str, key: str, value: Any, *, positive: bool = False) -> float:
-    if not _is_number(value) or not math.isfinite(value) or (positive and value <= 0):
+def _finite(v: Any) -> float | None:
+    """``v`` as a finite float; None for anything else (a string, a bool, nan, inf, or an
+    integer too large for a float)."""
+    if not _is_number(v):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _number(lab: str, key: str, value: Any, *, positive: bool = False, least: float = 0.0,
+            limit: float = math.inf, unit: str = "m") -> float:
+    f = _finite(value)
+    if f is None or (positive and f <= 0):
         kind = "a positive number" if positive else "a finite number"
-        raise WorldError(f"{lab}: {key}: expected {kind}, got {value!r}")
-    return float(value)
+        raise WorldError(f"{lab}: {key}: expected {kind}, got {_show(value)}")
+    if positive and not least <= f <= limit:
+        raise WorldError(f"{lab}: {key}: expected a number from {least:g} to {limit:g} {unit}, got {_show(value)}")
+    if not positive and abs(f) > limit:
+        raise WorldError(f"{lab}: {key}: expected a number within ±{limit:g} {unit}, got {_show(value)}")
+    return f
 
 
-def _pair(lab: str, key: str, value: Any, *, positive: bool) -> tuple[float, float]:
-    ok = (isinstance(value, list) and len(value) == 2 and all(_is_number(v) and math.isfinite(v) for v in value)
-          and (not positive or all(v > 0 for v in value)))
-    if not ok:
+def _coordinate(lab: str, key: str, value: Any) -> float:
+    return _number(lab, key, value, limit=MAX_COORDINATE)
+
+
+def _angle(lab: str, key: str, value: Any) -> float:
+    return _number(lab, key, value, limit=MAX_ANGLE_DEG, unit="degrees")
+
+
+def _pair(lab: str, key: str, value: Any, *, positive: bool, least: float = 0.0,
+          limit: float = math.inf) -> tuple[float, float]:
+    fs = [_finite(v) for v in value] if isinstance(value, list) and len(value) == 2 else None
+    if fs is None or None in fs or (positive and not all(f > 0 for f in fs)):
         kind = "two positive numbers" if positive else "two finite numbers"
-        raise WorldError(f"{lab}: {key}: expected {kind}, got {value!r}")
-    return (float(value[0]), float(value[1]))
+        raise WorldError(f"{lab}: {key}: expected {kind}, got {_show(value)}")
+    if positive and not all(least <= f <= limit for f in fs):
+        raise WorldError(f"{lab}: {key}: expected two numbers from {least:g} to {limit:g} m, got {_show(value)}")
+    if not positive and not all(abs(f) <= limit for f in fs):
+        raise WorldError(f"{lab}: {key}: expected two numbers within ±{limit:g} m, got {_show(value)}")
+    return (fs[0], fs[1])
 
 
 def _rect(lab: str, key: str, value: Any) -> tuple[float, float, float, float]:
-    ok = isinstance(value, list) and len(value) == 4 and all(_is_number(v) and math.isfinite(v) for v in value)
-    if not ok or not (value[0] < value[2] and value[1] < value[3]):
-        raise WorldError(f"{lab}: {key}: expected [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax, got {value!r}")
-    return (float(value[0]), float(value[1]), float(value[2]), float(value[3]))
+    fs = [_finite(v) for v in value] if isinstance(value, list) and len(value) == 4 else None
+    if fs is None or None in fs or not (fs[0] < fs[2] and fs[1] < fs[3]):
+        raise WorldError(f"{lab}: {key}: expected [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax, "
+                         f"got {_show(value)}")
+    if not all(abs(f) <= MAX_COORDINATE for f in fs):
+        raise WorldError(f"{lab}: {key}: expected coordinates within ±{MAX_COORDINATE:g} m, got {_show(value)}")
+    return (fs[0], fs[1], fs[2], fs[3])
 
 
 # -- TOML writing ---------------------------------------------------------------------------
