@@ -143,42 +143,46 @@ def _nearest_free_cell(grid: _Grid, world: World, xy: tuple[float, float], infla
 
 
 def _astar(grid: _Grid, s: tuple[int, int], g: tuple[int, int]) -> list[tuple[int, int]] | None:
-    free = grid.free
-    ny, nx = free.shape
-    cost = np.full((ny, nx), np.inf)
-    parent = np.full((ny, nx), -1, dtype=np.int64)
+    # Python lists, not numpy arrays, in the loop: indexing them is several times faster
+    free = grid.free.tolist()
+    ny, nx = grid.free.shape
+    cost = [[math.inf] * nx for _ in range(ny)]
+    parent = [-1] * (nx * ny)  # flat index of the cell each cell was reached from
     gy, gx = g
+    sqrt2_minus_2 = _SQRT2 - 2.0
 
     def h(iy: int, ix: int) -> float:  # octile distance: exact on an obstacle-free 8-grid
         dx, dy = abs(ix - gx), abs(iy - gy)
-        return (dx + dy) + (_SQRT2 - 2.0) * min(dx, dy)
+        return (dx + dy) + sqrt2_minus_2 * min(dx, dy)
 
-    cost[s] = 0.0
+    cost[s[0]][s[1]] = 0.0
     heap = [(h(*s), 0.0, s[0], s[1])]
+    pop, push = heapq.heappop, heapq.heappush
     while heap:
-        _, c, iy, ix = heapq.heappop(heap)
-        if c > cost[iy, ix]:
+        _, c, iy, ix = pop(heap)
+        if c > cost[iy][ix]:
             continue
-        if (iy, ix) == g:
+        if iy == gy and ix == gx:
             break
+        row = free[iy]
         for dx, dy, step in _MOVES:
             jx, jy = ix + dx, iy + dy
-            if not (0 <= jx < nx and 0 <= jy < ny) or not free[jy, jx]:
+            if not (0 <= jx < nx and 0 <= jy < ny) or not free[jy][jx]:
                 continue
-            if dx and dy and not (free[iy, jx] and free[jy, ix]):
+            if dx and dy and not (row[jx] and free[jy][ix]):
                 continue  # no diagonal squeeze between two blocked cells
             nc = c + step
-            if nc < cost[jy, jx]:
-                cost[jy, jx] = nc
-                parent[jy, jx] = iy * nx + ix
-                heapq.heappush(heap, (nc + h(jy, jx), nc, jy, jx))
-    if not math.isfinite(cost[g]):
+            if nc < cost[jy][jx]:
+                cost[jy][jx] = nc
+                parent[jy * nx + jx] = iy * nx + ix
+                push(heap, (nc + h(jy, jx), nc, jy, jx))
+    if not math.isfinite(cost[gy][gx]):
         return None
     path = [g]
-    k = parent[g]
+    k = parent[gy * nx + gx]
     while k >= 0:
-        path.append((int(k // nx), int(k % nx)))
-        k = parent[path[-1]]
+        path.append((k // nx, k % nx))
+        k = parent[k]
     return path[::-1]
 
 
@@ -382,11 +386,12 @@ def sample_free_start(world: World, region: str | tuple[float, float, float, flo
     """
     rect = world.region(region) if isinstance(region, str) else tuple(float(v) for v in region)
     xmin, ymin, xmax, ymax = rect
+    cell = smallest_cell(world)  # 0.05 m, or coarser for a world too large for that grid
     for _ in range(max_tries):
         x = float(rng.uniform(xmin, xmax))
         y = float(rng.uniform(ymin, ymax))
         heading = float(rng.uniform(-math.pi, math.pi))
         if point_free(world, np.array([[x, y]]), robot_radius)[0] and \
-                free_mask(world, np.array([x]), np.array([y]), robot_radius, reachable=True)[0, 0]:
+                free_mask(world, np.array([x]), np.array([y]), robot_radius, reachable=True, cell=cell)[0, 0]:
             return (x, y, heading)
     raise WorldError(f"{world.source}: region {region!r}: no free reachable point found in {max_tries} tries")
