@@ -6,21 +6,27 @@ import argparse
 from collections import Counter
 from pathlib import Path
 
-from teseo_bullet.errors import TeseoError
+from teseo_bullet import checks
+from teseo_bullet.checks import MAX_ROBOT_RADIUS
+from teseo_bullet.errors import ConfigError
+from teseo_bullet.planning import MAX_CELL, MAX_GRID_CELLS, MIN_CELL
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     parser.add_argument("world", nargs="?", default="office", metavar="NAME_OR_PATH",
                         help="a built-in world name or a .toml world file (default: office)")
-    parser.add_argument("--map", metavar="PNG", type=Path, help="write a top-down map with the shortest path")
-    parser.add_argument("--glb", metavar="FILE", type=Path, help="write the world as a binary glTF (GLB) scene")
+    parser.add_argument("--map", metavar="PNG", type=Path,
+                        help="write a top-down map with the shortest path (.png, .pdf or .svg, in an existing folder)")
+    parser.add_argument("--glb", metavar="FILE", type=Path, help="write the world as a binary glTF (GLB) scene (.glb)")
     parser.add_argument("--list", action="store_true", help="list the built-in worlds and exit")
     parser.add_argument("--toml", metavar="FILE", type=Path,
-                        help="write the flattened, self-contained world file (what a dataset stores)")
+                        help="write the flattened, self-contained world file (what a dataset stores; .toml)")
     parser.add_argument("--robot-radius", type=float, default=None, metavar="M",
-                        help="robot radius for the shortest path (default 0.23 m)")
-    parser.add_argument("--cell", type=float, default=0.05, metavar="M", help="planner grid step (default 0.05 m)")
+                        help=f"robot radius for the shortest path, 0 to {MAX_ROBOT_RADIUS:g} m (default 0.23 m)")
+    parser.add_argument("--cell", type=float, default=0.05, metavar="M",
+                        help=f"planner grid step, {MIN_CELL:g} to {MAX_CELL:g} m (default 0.05 m); the grid may have "
+                             f"at most {MAX_GRID_CELLS:,} cells")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -28,7 +34,7 @@ def main(args: argparse.Namespace) -> int:
     import math
 
     from teseo_bullet._resources import builtin_worlds
-    from teseo_bullet.planning import NoPathError, shortest_path
+    from teseo_bullet.planning import GridTooLargeError, NoPathError, grid_shape, shortest_path
     from teseo_bullet.world import ROBOT_RADIUS, load_world
 
     if args.list:
@@ -37,11 +43,17 @@ def main(args: argparse.Namespace) -> int:
             print(f"{name:14s} {w.description}")
         return 0
     radius = ROBOT_RADIUS if args.robot_radius is None else args.robot_radius
-    if not (math.isfinite(radius) and radius >= 0):
-        raise TeseoError(f"--robot-radius: expected a non-negative number of metres, got {args.robot_radius}")
-    if not (math.isfinite(args.cell) and args.cell > 0):
-        raise TeseoError(f"--cell: expected a positive number of metres, got {args.cell}")
+    checks.number("--robot-radius", radius, 0.0, MAX_ROBOT_RADIUS)
+    checks.number("--cell", args.cell, MIN_CELL, MAX_CELL)
+    for option, path, suffixes in (("--map", args.map, checks.FIGURE_SUFFIXES), ("--glb", args.glb, (".glb",)),
+                                   ("--toml", args.toml, (".toml",))):
+        if path is not None:
+            checks.output_file(option, path, suffixes)
     world = load_world(args.world)
+    try:
+        grid_shape(world, args.cell)
+    except GridTooLargeError as exc:
+        raise ConfigError(f"--cell {args.cell:g}: {exc}") from None
     kinds = Counter(ob.kind for ob in world.obstacles)
     x, y, heading = world.start
     print(f"world      {world.name}  ({world.source})")
@@ -79,6 +91,4 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _write(path: Path, writer) -> None:  # noqa: ANN001 - a callable taking the path
-    if not path.parent.exists():
-        raise TeseoError(f"{path}: the folder {path.parent} does not exist")
-    writer(path)
+    writer(path)  # the path was checked (checks.output_file) before any work

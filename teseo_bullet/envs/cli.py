@@ -10,11 +10,18 @@ BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from teseo_bullet.checks import MAX_SEED, MAX_STEPS
+
     parser.add_argument("--world", default="office", help="built-in world name or a .toml path (default: office)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the trial's noise and random start (default: 0)")
-    parser.add_argument("--max-steps", type=int, default=300, help="decision steps before the trial is truncated (default: 300)")
-    parser.add_argument("--plot", default="trial.png", help="where to write the trajectory plot (default: trial.png)")
-    parser.add_argument("--random-start", action="store_true", help="start from a random free pose in the office")
+    parser.add_argument("--seed", type=int, default=0,
+                        help=f"seed of the trial's noise and random start, 0 to {MAX_SEED} (default: 0)")
+    parser.add_argument("--max-steps", type=int, default=300,
+                        help=f"decision steps before the trial is truncated, 1 to {MAX_STEPS:,} (default: 300)")
+    parser.add_argument("--plot", default="trial.png",
+                        help="where to write the trajectory plot: .png, .pdf or .svg in an existing folder "
+                             "(default: trial.png)")
+    parser.add_argument("--random-start", action="store_true",
+                        help="start from a random free pose in the world's 'office' region")
 
 
 def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dict[str, Any]:
@@ -45,19 +52,24 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dic
 
 
 def main(args: argparse.Namespace) -> int:
-    from teseo_bullet.errors import ConfigError
+    from teseo_bullet import checks
+    from teseo_bullet.world import load_world
 
-    if args.max_steps < 1:
-        raise ConfigError(f"--max-steps must be >= 1, got {args.max_steps}")
+    checks.seed("--seed", args.seed)
+    checks.integer("--max-steps", args.max_steps, 1, checks.MAX_STEPS)
+    checks.output_file("--plot", args.plot, checks.FIGURE_SUFFIXES)
     import matplotlib
 
     matplotlib.use("Agg")
     import numpy as np
 
-    from teseo_bullet.envs.office import OfficeEnv
+    from teseo_bullet.envs.office import OfficeEnv, OfficeEnvConfig
     from teseo_bullet.plotting import Trajectory, plot_world
 
-    env = OfficeEnv(world=args.world)
+    world = load_world(args.world)
+    if args.random_start:
+        world.region(OfficeEnvConfig().start_region)  # where random starts are drawn: the world must have it
+    env = OfficeEnv(world=world)
     try:
         rec = run_trial(env, seed=args.seed, max_steps=args.max_steps, random_start=args.random_start)
         world = env.world

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from teseo_bullet import checks
+from teseo_bullet.checks import MAX_SEED, MAX_STEPS, MAX_WORKERS
 from teseo_bullet.errors import ConfigError
 
 DEFAULT_OUT = Path("datasets")
@@ -17,29 +19,34 @@ DEFAULT_OUT = Path("datasets")
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("experiment", nargs="?", default="paper",
                         help="paper (default), obstacle or goal-change")
-    parser.add_argument("--runs", type=int, default=None, help="number of runs (default 15)")
+    parser.add_argument("--runs", type=int, default=None, help="number of runs, 1 to 999 (default 15)")
     parser.add_argument("--trials", type=int, default=None,
-                        help="trials of the 'learn' phase (default: paper 15, obstacle/goal-change 10)")
-    parser.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+                        help="trials of the 'learn' phase (default: paper 15, obstacle/goal-change 10); "
+                             "at most 99 trials per run in all")
+    parser.add_argument("--seed", type=int, default=0, help=f"experiment seed, 0 to {MAX_SEED} (default 0)")
     parser.add_argument("--world", default=None,
-                        help="built-in world name or .toml file for the learning phases (default: office)")
+                        help="built-in world name or .toml file for the learning phases (default: office); "
+                             "it needs a 'probe' region")
     parser.add_argument("--max-steps", type=int, default=None,
-                        help="decision steps after which a trial is truncated (default 300)")
+                        help=f"decision steps after which a trial is truncated, 1 to {MAX_STEPS:,} (default 300)")
     parser.add_argument("--learner", default="paper",
                         help="learner settings: paper (default: the chapter's constants) or ours "
                              "(tuned for this simulation; docs/learner.md)")
-    parser.add_argument("--out", type=Path, default=None, help="dataset folder (default: datasets/EXPERIMENT)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="dataset folder, existing or creatable (default: datasets/EXPERIMENT)")
     parser.add_argument("--snapshots", default="replay",
                         help="the learner's snapshot after every trial: replay (default: the manifest keeps the "
                              "sha256 of each, and the loader recomputes it from the steps) or files (also written "
                              "as controller/run-NNN/trial-NN.npz)")
     parser.add_argument("--workers", type=int, default=None,
-                        help="local worker processes (default: min(runs, CPU count)); 1 = in this process; "
+                        help=f"local worker processes, 1 to {MAX_WORKERS} (default: min(runs, CPU count)); "
+                             "1 = in this process; "
                              "with --backend ray and no --ray-address, the CPUs of the local Ray")
     parser.add_argument("--backend", default="local", help="local (process pool, default) or ray")
     parser.add_argument("--ray-address", default=None, help="Ray cluster address (default: start a local Ray)")
     group = parser.add_mutually_exclusive_group()
-    group.add_argument("--resume", action="store_true", help="continue an interrupted dataset: skip complete runs")
+    group.add_argument("--resume", action="store_true",
+                       help="continue an interrupted dataset in --out (which must hold one): skip complete runs")
     group.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -56,8 +63,15 @@ def build(args: argparse.Namespace):
         raise ConfigError(f"--snapshots must be one of {', '.join(SNAPSHOT_MODES)}, got {args.snapshots!r}")
     if args.backend not in BACKENDS:
         raise ConfigError(f"--backend must be one of {', '.join(BACKENDS)}, got {args.backend!r}")
-    if args.workers is not None and args.workers <= 0:
-        raise ConfigError(f"--workers must be a positive integer, got {args.workers}")
+    if args.workers is not None:
+        checks.integer("--workers", args.workers, 1, MAX_WORKERS)
+    if args.runs is not None:
+        checks.integer("--runs", args.runs, 1, 999)
+    if args.trials is not None:
+        checks.integer("--trials", args.trials, 1, 99)
+    checks.seed("--seed", args.seed)
+    if args.max_steps is not None:
+        checks.integer("--max-steps", args.max_steps, 1, MAX_STEPS)
     if args.ray_address is not None and args.backend != "ray":
         raise ConfigError("--ray-address needs --backend ray")
     try:

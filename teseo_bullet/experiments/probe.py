@@ -21,6 +21,8 @@ from teseo_bullet.experiments.writer import parquet_bytes
 
 #: the region of a world file that the probe grid covers
 PROBE_REGION = "probe"
+#: the most probe locations per goal (each is sensed in the simulator: ≈ 1 ms apiece)
+MAX_PROBE_POINTS = 20_000
 
 
 @dataclass(frozen=True)
@@ -32,12 +34,39 @@ class ProbeResult:
 def grid_points(bounds: tuple[float, float, float, float], spacing: float) -> np.ndarray:
     """(N, 2) cell centres of a ``spacing`` grid over ``bounds`` (xmin, ymin, xmax, ymax), row-major in y."""
     xmin, ymin, xmax, ymax = bounds
-    nx = max(1, int(math.floor((xmax - xmin) / spacing + 1e-9)))
-    ny = max(1, int(math.floor((ymax - ymin) / spacing + 1e-9)))
+    nx, ny = grid_size(bounds, spacing)
     xs = xmin + (np.arange(nx) + 0.5) * spacing
     ys = ymin + (np.arange(ny) + 0.5) * spacing
     gx, gy = np.meshgrid(xs, ys)
     return np.column_stack([gx.ravel(), gy.ravel()])
+
+
+def grid_size(bounds: tuple[float, float, float, float], spacing: float) -> tuple[int, int]:
+    """(nx, ny) of :func:`grid_points`."""
+    xmin, ymin, xmax, ymax = bounds
+    return (max(1, int(math.floor((xmax - xmin) / spacing + 1e-9))),
+            max(1, int(math.floor((ymax - ymin) / spacing + 1e-9))))
+
+
+def check_probe_regions(worlds: dict[str, Any], phase_worlds: list[str], spacing: float) -> None:
+    """Raise WorldError, naming the file, unless every world whose goal the probe grid
+    covers (as :func:`probe_goals` picks them) has a ``probe`` region of at most
+    :data:`MAX_PROBE_POINTS` locations. ``worlds`` maps each key to its loaded World."""
+    from teseo_bullet.errors import WorldError
+
+    goals: list[tuple[float, float]] = []
+    for key in dict.fromkeys(phase_worlds):
+        w = worlds[key]
+        if w.goal in goals:
+            continue
+        goals.append(w.goal)
+        if PROBE_REGION not in w.regions:
+            raise WorldError(f"{w.source}: regions.{PROBE_REGION}: missing; 'teseo-bullet run' senses its probe grid "
+                             f"(the generalisation maps) in this region (regions: {', '.join(w.regions) or 'none'})")
+        nx, ny = grid_size(w.regions[PROBE_REGION], spacing)
+        if nx * ny > MAX_PROBE_POINTS:
+            raise WorldError(f"{w.source}: regions.{PROBE_REGION}: {list(w.regions[PROBE_REGION])} makes {nx * ny:,} probe "
+                             f"locations at {spacing:g} m (at most {MAX_PROBE_POINTS:,}); make the region smaller")
 
 
 def probe_goals(world_texts: dict[str, dict[str, str]], phase_worlds: list[str]) -> list[tuple[str, tuple[float, float]]]:
@@ -80,7 +109,7 @@ def compute_probe(tree: Any, world_texts: dict[str, dict[str, str]]) -> ProbeRes
     for goal_id, (key, goal) in enumerate(probe_goals(world_texts, list(dict.fromkeys(phase_worlds)))):
         world = load_world_text(world_texts[key]["text"], world_texts[key]["name"])
         points = grid_points(world.region(PROBE_REGION), exp.probe_spacing)
-        pts = points[world.signed_distance(points) >= exp.probe_clearance]
+        pts = points[world.signed_distance(points, within=exp.probe_clearance) >= exp.probe_clearance]
         bearing = np.arctan2(goal[1] - pts[:, 1], goal[0] - pts[:, 0])
         xs = sense_situations(world, pts, bearing, tree.env)
         cols: dict[str, Any] = {

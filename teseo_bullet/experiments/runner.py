@@ -252,15 +252,17 @@ def _first_difference(a: Any, b: Any, where: str = "") -> str | None:
     return None if a == b else where.rstrip(".") or "(root)"
 
 
-def world_entries(tree: TeseoConfig) -> dict[str, dict[str, str]]:
-    """Load every phase's world (raising WorldError for a bad one) and describe it for the manifest."""
+def load_worlds(tree: TeseoConfig) -> dict[str, Any]:
+    """Every phase's world by its key (as given: a built-in name or a path); WorldError for a bad one."""
     from teseo_bullet.world import load_world
 
-    out = {}
-    for key in tree.experiment.worlds:
-        w = load_world(key)
-        out[key] = {"name": w.name, "source": key, "sha256": w.sha256, "text": w.to_toml()}
-    return out
+    return {key: load_world(key) for key in tree.experiment.worlds}
+
+
+def world_entries(tree: TeseoConfig, worlds: dict[str, Any] | None = None) -> dict[str, dict[str, str]]:
+    """Describe every phase's world for the manifest (loading them unless ``worlds`` has them)."""
+    worlds = load_worlds(tree) if worlds is None else worlds
+    return {key: {"name": w.name, "source": key, "sha256": w.sha256, "text": w.to_toml()} for key, w in worlds.items()}
 
 
 @dataclass
@@ -292,16 +294,23 @@ def plan_experiment(tree: TeseoConfig, out: str | Path, *, resume: bool = False,
     ``snapshots``: ``replay`` (the manifest keeps each snapshot's sha256; the loader
     recomputes it from the steps) or ``files`` (the .npz files are written too).
     """
+    from teseo_bullet.checks import output_folder
+    from teseo_bullet.experiments.probe import check_probe_regions
+
     out = Path(out)
     if resume and overwrite:
         raise DatasetError("--resume and --overwrite contradict each other: give one")
     if snapshots not in SNAPSHOT_MODES:
         raise DatasetError(f"--snapshots must be one of {', '.join(SNAPSHOT_MODES)}, got {snapshots!r}")
-    worlds = world_entries(tree)
-    config = _json_plain(config_to_dict(tree))
+    loaded = load_worlds(tree)
     exp = tree.experiment
-    if out.exists() and not out.is_dir():
-        raise DatasetError(f"--out {out}: exists and is not a folder")
+    check_probe_regions(loaded, [p.world for p in exp.phases], exp.probe_spacing)
+    worlds = world_entries(tree, loaded)
+    config = _json_plain(config_to_dict(tree))
+    output_folder("--out", out)
+    if resume and not (out / MANIFEST).is_file():
+        what = "does not exist" if not out.exists() else "holds no dataset (no manifest.json)"
+        raise DatasetError(f"--resume {out}: nothing to resume, the folder {what}; leave out --resume to start a dataset")
     occupied = out.is_dir() and not _is_empty_dir(out)
     fresh_manifest = new_manifest(exp.name, config, worlds, exp.worlds[0], exp.seed, exp.runs, snapshots)
     if not occupied:

@@ -15,15 +15,19 @@ import time
 import numpy as np
 
 DEFAULT_SIZES = (100, 1_000, 10_000)
+MAX_SIZE = 100_000  # exemplars: 32 MB of centres
+MAX_STEPS = 1_000_000
+MAX_REPEATS = 100
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=list(DEFAULT_SIZES), metavar="N",
-                        help="numbers of exemplars to time (default: 100 1000 10000)")
-    parser.add_argument("--steps", type=int, default=2000, help="decide+learn pairs timed per size (default 2000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic controller and situations")
+                        help=f"numbers of exemplars to time, each 1 to {MAX_SIZE:,} (default: 100 1000 10000)")
+    parser.add_argument("--steps", type=int, default=2000,
+                        help=f"decide+learn pairs timed per size, 1 to {MAX_STEPS:,} (default 2000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic controller and situations (0 to 2**63 - 1)")
     parser.add_argument("--repeats", type=int, default=5,
-                        help="time each case this many times and report the fastest (default 5): "
+                        help=f"time each case this many times and report the fastest, 1 to {MAX_REPEATS} (default 5): "
                              "other processes only ever add time")
 
 
@@ -68,10 +72,13 @@ def time_reflex(n: int, steps: int, seed: int) -> float:
 
 
 def main(args: argparse.Namespace) -> int:
-    from teseo_bullet.errors import ConfigError
+    from teseo_bullet import checks
 
-    if args.steps < 1 or args.repeats < 1 or any(n < 1 for n in args.sizes):
-        raise ConfigError("bench learner: --steps, --repeats and every --sizes value must be ≥ 1")
+    for n in args.sizes:
+        checks.integer("--sizes", n, 1, MAX_SIZE)
+    checks.integer("--steps", args.steps, 1, MAX_STEPS)
+    checks.integer("--repeats", args.repeats, 1, MAX_REPEATS)
+    checks.seed("--seed", args.seed)
     print(f"best of {args.repeats}; µs per decide + learn")
     print("exemplars   network (a module wins)   reflex (growth adds one)")
     for n in args.sizes:

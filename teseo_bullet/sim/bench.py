@@ -15,11 +15,13 @@ import os
 import platform
 import time
 
+MAX_BENCH_STEPS = 1_000_000
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", default="office", help="built-in world name or .toml path (default: office)")
-    parser.add_argument("--steps", type=int, default=600, help="decision steps to time (default: 600)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the heuristic and the sensor noise")
+    parser.add_argument("--steps", type=int, default=600, help=f"decision steps to time, 10 to {MAX_BENCH_STEPS:,} (default: 600)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the heuristic and the sensor noise (0 to 2**63 - 1)")
 
 
 def _heuristic_action(readings, pose, turret: float, goal: tuple[float, float], rng) -> tuple[float, float]:
@@ -61,12 +63,12 @@ def pybullet_version() -> str:
 def main(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from teseo_bullet.errors import ConfigError
+    from teseo_bullet import checks
     from teseo_bullet.sim.simulation import EngineTimer, Simulation
     from teseo_bullet.world import load_world
 
-    if args.steps < 10:
-        raise ConfigError(f"--steps: expected at least 10, got {args.steps}")
+    checks.integer("--steps", args.steps, 10, MAX_BENCH_STEPS)
+    checks.seed("--seed", args.seed)
     world = load_world(args.world)
     sim = Simulation(world)
     rng = np.random.default_rng(args.seed)

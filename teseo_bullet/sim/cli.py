@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
 from teseo_bullet.errors import ConfigError
 
@@ -24,11 +23,13 @@ def parse_size(text: str) -> tuple[int, int]:
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", default="office", help="built-in world name or .toml path (default: office)")
-    parser.add_argument("--out", default="snapshot.png", help="PNG file to write (default: snapshot.png)")
-    parser.add_argument("--size", default="960x720", help="image size WIDTHxHEIGHT (default: 960x720)")
+    parser.add_argument("--out", default="snapshot.png",
+                        help="PNG file to write, in an existing folder (default: snapshot.png)")
+    parser.add_argument("--size", default="960x720", help="image size WIDTHxHEIGHT, each 16 to 4096 (default: 960x720)")
     parser.add_argument("--view", default="overview", choices=VIEWS, help="camera (default: overview)")
     parser.add_argument("--pose", default=None, metavar="X,Y,HEADING_DEG",
-                        help="robot pose (default: the world's start); the turret faces the goal")
+                        help="robot pose (default: the world's start), inside the world's bounds and clear of "
+                             "obstacles; the turret faces the goal")
 
 
 def _parse_pose(text: str) -> tuple[float, float, float]:
@@ -51,14 +52,19 @@ def main(args: argparse.Namespace) -> int:
     from teseo_bullet.sim.types import Pose
     from teseo_bullet.world import load_world
 
+    from teseo_bullet import checks
+    from teseo_bullet.errors import WorldError
+
     width, height = parse_size(args.size)
-    out = Path(args.out)
-    if out.suffix.lower() != ".png":
-        raise ConfigError(f"--out: expected a .png file name, got {args.out!r}")
-    if not out.parent.exists():
-        raise ConfigError(f"--out: folder {str(out.parent)!r} does not exist")
+    out = checks.output_file("--out", args.out, (".png",))
+    pose = _parse_pose(args.pose) if args.pose else None
     world = load_world(args.world)
-    x, y, heading = _parse_pose(args.pose) if args.pose else world.start
+    if pose is not None:
+        try:
+            world.with_start(pose)  # inside the bounds, the robot's disc clear of obstacles
+        except WorldError as exc:
+            raise ConfigError(f"--pose {args.pose}: {exc}") from None
+    x, y, heading = pose if pose is not None else world.start
     with Simulation(world) as sim:
         turret = math.atan2(world.goal[1] - y, world.goal[0] - x)
         sim.reset(Pose(x, y, heading), turret)
