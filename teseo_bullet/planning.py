@@ -29,7 +29,7 @@ from teseo_bullet.world import ROBOT_RADIUS, World
 # Limits of the planner (docs/worlds.md, "Limits"): its grid step, and the cells of its grid
 # (≈ 25 bytes each while A* runs: 100 MB at the limit, e.g. 100 × 100 m at 0.05 m).
 MIN_CELL = 0.001  # m
-MAX_CELL = 10.0  # m
+MAX_CELL = 20.0  # m: a 20 km world (the largest a file may describe) in 4,000,000 cells
 MAX_GRID_CELLS = 4_000_000
 _SAMPLES_PER_CHUNK = 4096  # segment samples tested at once by the line-of-sight check
 

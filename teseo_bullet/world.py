@@ -52,7 +52,7 @@ _TOL = 1e-9  # m, geometric slack for "inside the bounds" so touching the bound 
 MAX_COORDINATE = 10_000.0  # m, |x| and |y| of every bound, centre, region, start and goal
 MIN_SIZE = 0.001  # m, the smallest length, width, diameter or height of an obstacle
 MAX_HEIGHT = 100.0  # m, the tallest obstacle
-MAX_GOAL_RADIUS = 100.0  # m
+MIN_GOAL_RADIUS, MAX_GOAL_RADIUS = 0.01, 100.0  # m
 MAX_ANGLE_DEG = 3600.0  # |heading_deg| and |yaw_deg|: ten turns either way
 MAX_OBSTACLES = 100_000  # per world, after `extends`
 MAX_FILE_BYTES = 64 * 2**20  # one world file
@@ -549,7 +549,8 @@ def _build(layers: list[_Layer], source: str) -> World:
             bounds = _rect(lab, "bounds", raw["bounds"])
             where["bounds"] = lab
         if "goal_radius" in raw:
-            goal_radius = _number(lab, "goal_radius", raw["goal_radius"], positive=True, limit=MAX_GOAL_RADIUS)
+            goal_radius = _number(lab, "goal_radius", raw["goal_radius"], positive=True, least=MIN_GOAL_RADIUS,
+                                  limit=MAX_GOAL_RADIUS)
         if "start" in raw:
             t = _table(lab, "start", raw["start"], _START_KEYS, required=_START_KEYS)
             start = (_coordinate(lab, "start.x", t["x"]), _coordinate(lab, "start.y", t["y"]),

@@ -4,16 +4,21 @@ from __future__ import annotations
 
 import argparse
 
+from teseo_bullet.checks import MAX_DPI, MAX_ROBOT_RADIUS, MIN_DPI
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("dataset", metavar="DATASET", help="dataset folder written by 'teseo-bullet run'")
-    parser.add_argument("--out", metavar="DIR", default=None, help="folder for the figures and report (default: DATASET/report)")
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="folder for the figures and report, existing or creatable (default: DATASET/report)")
     parser.add_argument("--run", type=int, default=None, help="run whose trajectories and maps are drawn (default: the first complete run)")
     parser.add_argument(
         "--robot-radius", type=float, default=0.23, metavar="M",
-        help="radius (m) of the disc the shortest-path planner clears, for path efficiency (default: 0.23)",
+        help=f"radius (m) of the disc the shortest-path planner clears, for path efficiency, "
+             f"above 0 and at most {MAX_ROBOT_RADIUS:g} (default: 0.23)",
     )
-    parser.add_argument("--dpi", type=int, default=110, help="resolution of the PNG figures (default: 110)")
+    parser.add_argument("--dpi", type=int, default=110,
+                        help=f"resolution of the PNG figures, {MIN_DPI} to {MAX_DPI} (default: 110)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -21,13 +26,13 @@ def main(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")  # files only: never open a window
 
+    from teseo_bullet import checks
     from teseo_bullet.analysis.report import build_report
-    from teseo_bullet.errors import ConfigError
 
-    if args.robot_radius <= 0:
-        raise ConfigError(f"--robot-radius must be > 0 m, got {args.robot_radius}")
-    if args.dpi <= 0:
-        raise ConfigError(f"--dpi must be > 0, got {args.dpi}")
+    checks.number("--robot-radius", args.robot_radius, 0.0, MAX_ROBOT_RADIUS, above=True)
+    checks.integer("--dpi", args.dpi, MIN_DPI, MAX_DPI)
+    if args.out is not None:
+        checks.output_folder("--out", args.out)
     report = build_report(args.dataset, args.out, run=args.run, robot_radius=args.robot_radius, dpi=args.dpi)
     print(f"wrote {report.markdown} and {report.html} ({len(report.figures)} figures)")
     for note in report.notes:

@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from teseo_bullet.errors import ConfigError
+from teseo_bullet.errors import ConfigError, WorldError
 from teseo_bullet.sim.config import OdometryConfig, SimConfig
 from teseo_bullet.sim.types import Pose, wrap_angle
 from teseo_bullet.task.reflexes import ReflexConfig, Reflexes
@@ -157,6 +157,12 @@ class OfficeEnv(gym.Env):
     ``random_start=True`` (a free, reachable start in ``config.start_region``, uniform heading),
     and ``goal`` (x, y). The seed spawns three independent Generators: start sampling, sensor
     noise, odometry noise. Same seed and same actions give identical observations, bit for bit.
+
+    Every argument and option is checked before anything is built or moved, and a mistake
+    raises :class:`~teseo_bullet.errors.ConfigError` (or ``WorldError`` for a world file) in
+    one line: a seed outside [0, 2**63 − 1], a start or goal outside the world's bounds or
+    closer than the robot's radius to an obstacle (as a world file's), ``random_start`` that is
+    not a bool or given with ``start``, a world without ``config.start_region`` for random starts.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}
@@ -213,25 +219,33 @@ class OfficeEnv(gym.Env):
 
     # -- helpers ---------------------------------------------------------------------------
 
-    @staticmethod
-    def _pose_option(value: Any, key: str) -> tuple[float, float, float]:
+    def _pose_option(self, value: Any, key: str) -> tuple[float, float, float]:
         try:
             x, y, h = (float(v) for v in value)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ConfigError(f"OfficeEnv: {key} must be (x, y, heading), got {value!r}") from None
         if not all(math.isfinite(v) for v in (x, y, h)):
             raise ConfigError(f"OfficeEnv: {key} must be finite, got {value!r}")
+        self._check_in_world(key, lambda: self.world.with_start((x, y, h)))
         return (x, y, h)
 
-    @staticmethod
-    def _goal_option(value: Any, key: str) -> tuple[float, float]:
+    def _goal_option(self, value: Any, key: str) -> tuple[float, float]:
         try:
             x, y = (float(v) for v in value)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ConfigError(f"OfficeEnv: {key} must be (x, y), got {value!r}") from None
         if not (math.isfinite(x) and math.isfinite(y)):
             raise ConfigError(f"OfficeEnv: {key} must be finite, got {value!r}")
+        self._check_in_world(key, lambda: self.world.with_goal((x, y)))
         return (x, y)
+
+    @staticmethod
+    def _check_in_world(key: str, check: Any) -> None:
+        # inside the bounds and the robot's disc clear of every obstacle, as in a world file
+        try:
+            check()
+        except WorldError as exc:
+            raise ConfigError(f"OfficeEnv: {key}: {exc}") from None
 
     def _goal_vector(self) -> tuple[float, float]:
         """Odometric (distance, world bearing) from the robot to the goal."""
@@ -276,11 +290,26 @@ class OfficeEnv(gym.Env):
     # -- Gymnasium API ---------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        # every input checked before anything changes (Gymnasium's own seed error is a traceback)
+        if seed is not None:
+            if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63:
+                raise ConfigError(f"OfficeEnv.reset: seed must be None or an integer from 0 to 2**63 - 1, got {seed!r}")
+            seed = int(seed)
+        if options is not None and not isinstance(options, dict):
+            raise ConfigError(f"OfficeEnv.reset: options must be a dict or None, got {type(options).__name__}")
         options = dict(options or {})
-        unknown = sorted(set(options) - {"start", "random_start", "goal"})
+        unknown = sorted(set(options) - {"start", "random_start", "goal"}, key=repr)
         if unknown:
             raise ConfigError(f"OfficeEnv.reset: unknown option {unknown[0]!r} (known: goal, random_start, start)")
+        if not isinstance(options.get("random_start", False), (bool, np.bool_)):
+            raise ConfigError(f"OfficeEnv.reset: random_start must be True or False, got {options['random_start']!r}")
+        if options.get("random_start") and "start" in options:
+            raise ConfigError("OfficeEnv.reset: give either start or random_start, not both")
+        if options.get("random_start"):
+            self.world.region(self.config.start_region)  # the region random starts come from
+        goal = self._goal_option(options["goal"], "goal") if "goal" in options else None
+        start = self._pose_option(options["start"], "start") if "start" in options else None
+        super().reset(seed=seed)
         # One SeedSequence per episode: from the seed when given, else from the env's own
         # np_random (itself seeded by the first reset), so every episode is reproducible.
         entropy = seed if seed is not None else int(self.np_random.integers(0, 2**63 - 1))
@@ -289,16 +318,14 @@ class OfficeEnv(gym.Env):
         self._sensor_rng = np.random.default_rng(sensor_ss) if self.sensor_noise > 0 else None
         odo_rng = np.random.default_rng(odo_ss) if self.odometry_noise > 0 else None
 
-        self._goal = self._goal_option(options["goal"], "goal") if "goal" in options else (
+        self._goal = goal if goal is not None else (
             self._goal_default if self._goal_default is not None else tuple(self.world.goal))
         if options.get("random_start"):
             from teseo_bullet.planning import sample_free_start
 
             start = sample_free_start(self.world, self.config.start_region, start_rng,
                                       robot_radius=ROBOT_RADIUS + self.config.start_clearance_m)
-        elif "start" in options:
-            start = self._pose_option(options["start"], "start")
-        else:
+        elif start is None:
             start = self._start if self._start is not None else tuple(self.world.start)
         pose = Pose(float(start[0]), float(start[1]), wrap_angle(float(start[2])))
         turret = math.atan2(self._goal[1] - pose.y, self._goal[0] - pose.x)

@@ -11,29 +11,31 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from teseo_bullet import checks
 from teseo_bullet.errors import ConfigError
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("dataset", type=Path, help="dataset folder (with manifest.json)")
-    parser.add_argument("--run", type=int, required=True, help="run number (0-based)")
-    parser.add_argument("--trial", type=int, required=True, help="trial number (1-based): the learner after it")
-    parser.add_argument("--out", type=Path, required=True, help=".npz file to write")
+    parser.add_argument("--run", type=int, required=True, help="run number (0-based): a complete run of the dataset")
+    parser.add_argument("--trial", type=int, required=True,
+                        help="trial number (1-based, at most the dataset's trials per run): the learner after it")
+    parser.add_argument("--out", type=Path, required=True, help=".npz file to write, in an existing folder")
 
 
 def main(args: argparse.Namespace) -> int:
-    from teseo_bullet.experiments.dataset import Dataset
+    from teseo_bullet.analysis.load import open_dataset
+    from teseo_bullet.experiments.config import total_trials_of_dict
     from teseo_bullet.experiments.snapshots import controller_from_bytes
     from teseo_bullet.experiments.writer import atomic_write
 
-    out: Path = args.out
-    if out.suffix.lower() != ".npz":
-        raise ConfigError(f"--out: expected a .npz file name, got {str(out)!r}")
-    if not out.parent.is_dir():
-        raise ConfigError(f"--out: folder {str(out.parent)!r} does not exist")
-    if out.is_dir():
-        raise ConfigError(f"--out: {str(out)!r} is a folder")
-    ds = Dataset(args.dataset)
+    out = checks.output_file("--out", args.out, (".npz",))
+    ds = open_dataset(args.dataset)
+    if args.run not in ds.runs:
+        raise ConfigError(f"--run {args.run}: {ds.path} has no complete run {args.run} (complete runs: {ds.runs})")
+    n_trials = total_trials_of_dict(ds.manifest["config"]["experiment"])
+    if not 1 <= args.trial <= n_trials:
+        raise ConfigError(f"--trial {args.trial}: the runs of {ds.path} have trials 1 to {n_trials}")
     data = ds.snapshots(args.run, [args.trial])[args.trial]
     learner = controller_from_bytes(data, str(out))
     atomic_write(out, data)

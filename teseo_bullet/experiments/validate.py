@@ -76,8 +76,13 @@ def _check_file(root: Path, rel: str, entry: dict, kind: str | None) -> pa.Table
 def validate_dataset(path: str | Path) -> Summary:
     """Raise :class:`CorruptDataset` naming the first problem; return a summary when valid."""
     root = Path(path)
-    if not root.is_dir():
+    # not a dataset at all is the user's mistake (exit 2), not a corrupt dataset (exit 1)
+    if not root.exists():
         raise DatasetError(f"{root}: no such dataset folder")
+    if not root.is_dir():
+        raise DatasetError(f"{root}: not a folder (a dataset is a folder with manifest.json)")
+    if not (root / "manifest.json").is_file():
+        raise DatasetError(f"{root}: not a teseo_bullet dataset (no manifest.json)")
     try:
         manifest = load_manifest(root)
     except DatasetError as exc:
