@@ -50,7 +50,7 @@ def output_file(option: str, path: str | Path, suffixes: Iterable[str]) -> Path:
     p = Path(path)
     allowed = tuple(suffixes)
     if p.suffix.lower() not in allowed:
-        raise ConfigError(f"{option}: expected a file name ending in {' or '.join(allowed)}, got {str(p)!r}")
+        raise ConfigError(f"{option}: expected a {' or '.join(allowed)} file name, got {str(p)!r}")
     if p.is_dir():
         raise ConfigError(f"{option}: {str(p)!r} is a folder")
     parent = p.parent

@@ -35,7 +35,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2, like every other user error
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {' '.join(message.splitlines())}\n")
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -64,7 +64,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args._main(args) or 0)
     except TeseoError as exc:
-        print(f"teseo-bullet {args.command}: error: {exc}", file=sys.stderr)
+        # one line, whatever a message quotes (a file name or a value may hold a newline)
+        message = " ".join(str(exc).splitlines())
+        print(f"teseo-bullet {args.command}: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"teseo-bullet {args.command}: interrupted", file=sys.stderr)

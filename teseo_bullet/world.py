@@ -121,6 +121,7 @@ def _circle_distance(dx: Any, dy: Any, r: Any) -> np.ndarray:
 # Distances are computed in blocks of at most this many (point, obstacle) pairs, so that
 # memory stays bounded (a few MB) however many points and obstacles there are.
 _PAIRS_PER_BLOCK = 1 << 18
+_POINTS_PER_CHUNK = 1 << 16  # points looked up in the bucket index at once
 _MAX_BUCKETS = 1 << 22  # cells of a bucket index (see _Buckets)
 _MAX_MEMBERS = 1 << 23  # (bucket, obstacle) entries of a bucket index
 
@@ -202,23 +203,26 @@ class _ObstacleArrays:
             return d
         # only the obstacles listed in each point's bucket, in blocks of pairs
         index = self._buckets(float(within))
-        bucket = index.of(pts)
-        first, count = index.start[bucket], index.start[bucket + 1] - index.start[bucket]
-        ends = np.cumsum(count)
-        a = 0
-        while a < len(pts):  # points a..b-1 make at most _PAIRS_PER_BLOCK pairs (or b = a + 1)
-            done = int(ends[a - 1]) if a else 0
-            b = max(a + 1, int(np.searchsorted(ends, done + _PAIRS_PER_BLOCK, side="right")))
-            cnt = count[a:b]
-            begin = ends[a:b] - cnt - done  # where each point's pairs begin
-            n = int(ends[b - 1]) - done
-            if n:
-                point = np.repeat(np.arange(a, b), cnt)
-                ob = index.members[np.arange(n) + np.repeat(first[a:b] - begin, cnt)]
-                sd = self.pairs(pts[point, 0], pts[point, 1], ob)
-                has = cnt > 0
-                d[a:b][has] = np.minimum.reduceat(sd, begin[has])
-            a = b
+        for c in range(0, len(pts), _POINTS_PER_CHUNK):
+            chunk = pts[c:c + _POINTS_PER_CHUNK]
+            out = d[c:c + len(chunk)]
+            bucket = index.of(chunk)
+            first, count = index.start[bucket], index.start[bucket + 1] - index.start[bucket]
+            ends = np.cumsum(count)
+            a = 0
+            while a < len(chunk):  # points a..b-1 make at most _PAIRS_PER_BLOCK pairs (or b = a + 1)
+                done = int(ends[a - 1]) if a else 0
+                b = max(a + 1, int(np.searchsorted(ends, done + _PAIRS_PER_BLOCK, side="right")))
+                cnt = count[a:b]
+                begin = ends[a:b] - cnt - done  # where each point's pairs begin
+                n = int(ends[b - 1]) - done
+                if n:
+                    point = np.repeat(np.arange(a, b), cnt)
+                    ob = index.members[np.arange(n) + np.repeat(first[a:b] - begin, cnt)]
+                    sd = self.pairs(chunk[point, 0], chunk[point, 1], ob)
+                    has = cnt > 0
+                    out[a:b][has] = np.minimum.reduceat(sd, begin[has])
+                a = b
         return d
 
     def _buckets(self, within: float) -> _Buckets:

@@ -188,6 +188,8 @@ COMMAND_LINES = [
     (["world", "nosuchworld"], ["no such built-in world"]),
     (["world", "missing.toml"], ["missing.toml: no such world file"]),
     (["world", "dir.toml"], ["dir.toml: no such world file"]),
+    (["world", "two\nlines.toml"], ["two lines.toml: no such world file"]),  # one line, whatever the name
+    (["run", "--world", "two\nlines.toml", "--out", "new_ds"], ["lines.toml: no such world file"]),
     # trial
     (["trial", "--seed", "-1"], ["--seed", "from 0"]),
     (["trial", "--seed", HUGE], ["--seed"]),

@@ -197,11 +197,13 @@ def shortest_path_length(
 
     ``world`` is a :class:`teseo_bullet.world.World`; the planner is
     :func:`teseo_bullet.planning.shortest_path` (A* on a grid of step ``cell`` m, then
-    line-of-sight shortcuts: within about one cell of the true length). Returns ``nan`` when
-    no path exists (or the start or goal is not free for that radius).
+    line-of-sight shortcuts: within about one cell of the true length); a world too large for
+    a grid of that step gets the smallest step that fits (``planning.smallest_cell``). Returns
+    ``nan`` when no path exists (or the start or goal is not free for that radius).
     """
-    from teseo_bullet.planning import NoPathError, shortest_path
+    from teseo_bullet.planning import NoPathError, shortest_path, smallest_cell
 
+    cell = max(cell, smallest_cell(world))
     try:
         result = shortest_path(world, (float(start_xy[0]), float(start_xy[1])), (float(goal_xy[0]), float(goal_xy[1])),
                                robot_radius=robot_radius, cell=cell)

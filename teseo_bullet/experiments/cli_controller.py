@@ -12,7 +12,6 @@ import argparse
 from pathlib import Path
 
 from teseo_bullet import checks
-from teseo_bullet.errors import ConfigError
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -24,19 +23,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from teseo_bullet.analysis.load import open_dataset
-    from teseo_bullet.experiments.config import total_trials_of_dict
+    from teseo_bullet.errors import DatasetError
+    from teseo_bullet.experiments.dataset import Dataset
     from teseo_bullet.experiments.snapshots import controller_from_bytes
     from teseo_bullet.experiments.writer import atomic_write
 
     out = checks.output_file("--out", args.out, (".npz",))
-    ds = open_dataset(args.dataset)
-    if args.run not in ds.runs:
-        raise ConfigError(f"--run {args.run}: {ds.path} has no complete run {args.run} (complete runs: {ds.runs})")
-    n_trials = total_trials_of_dict(ds.manifest["config"]["experiment"])
-    if not 1 <= args.trial <= n_trials:
-        raise ConfigError(f"--trial {args.trial}: the runs of {ds.path} have trials 1 to {n_trials}")
-    data = ds.snapshots(args.run, [args.trial])[args.trial]
+    ds = Dataset(args.dataset)
+    try:  # the run and the trial are checked before any replay
+        data = ds.snapshots(args.run, [args.trial])[args.trial]
+    except DatasetError as exc:
+        raise DatasetError(f"--run {args.run} --trial {args.trial}: {exc}") from None
     learner = controller_from_bytes(data, str(out))
     atomic_write(out, data)
     how = "copied from its file" if ds.snapshot_mode == "files" else "replayed from the recorded steps"
