@@ -32,6 +32,7 @@ MIN_CELL = 0.001  # m
 MAX_CELL = 20.0  # m: a 20 km world (the largest a file may describe) in 4,000,000 cells
 MAX_GRID_CELLS = 4_000_000
 _SAMPLES_PER_CHUNK = 4096  # segment samples tested at once by the line-of-sight check
+_FIRST_CHUNK = 64  # its first chunk (then doubling): most blocked segments are blocked early
 
 _SQRT2 = math.sqrt(2.0)
 _MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
@@ -197,7 +198,7 @@ def _visible(world: World, a: tuple[float, float] | np.ndarray, b: tuple[float, 
     b = np.asarray(b, dtype=float)
     n = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (0.25 * cell))) + 1)
     step = 1.0 / (n - 1)
-    i, chunk = 0, 64
+    i, chunk = 0, _FIRST_CHUNK
     while i < n:  # in growing chunks from a, stopping at the first blocked sample
         # np.linspace(0, 1, n)[i:j], bit for bit, without building all of it
         t = np.arange(i, min(n, i + chunk), dtype=float) * step
@@ -225,7 +226,7 @@ def _shortcut(world: World, pts: np.ndarray, inflate: float, cell: float) -> np.
     i = 0
     while i < len(pts) - 1:
         # most long segments are blocked near their start: find those in one batch first
-        early = _blocked_near_start(world, pts[i], pts[i + 2:], inflate, cell)
+        early, _ = _first_chunk(world, pts[i], pts[i + 2:], inflate, cell)
         j = len(pts) - 1
         while j > i + 1 and (early[j - i - 2] or not _visible(world, pts[i], pts[j], inflate, cell)):
             j -= 1
@@ -235,13 +236,21 @@ def _shortcut(world: World, pts: np.ndarray, inflate: float, cell: float) -> np.
     return _tighten(world, pts, inflate, cell)
 
 
-def _blocked_near_start(world: World, a: np.ndarray, bs: np.ndarray, inflate: float, cell: float) -> np.ndarray:
-    """For each end in ``bs`` (M, 2), whether one of the first samples that ``_visible(a, b)``
-    tests (its first chunk, the very same points) is blocked: then a-b is not visible."""
-    if not len(bs):
-        return np.zeros(0, dtype=bool)
-    k = 64  # _visible's first chunk
-    delta = bs - a
+def _first_chunk(world: World, starts: np.ndarray, ends: np.ndarray, inflate: float,
+                 cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The first chunk of samples that ``_visible`` tests, for many segments at once.
+
+    ``starts`` and ``ends`` are (M, 2) (or a start (2,) shared by all). Returns, per segment,
+    whether one of those samples (the very same points) is blocked, so that the segment is
+    not visible, and whether the chunk held all of its samples, so that a segment not
+    blocked there is visible.
+    """
+    ends = np.asarray(ends, dtype=float).reshape(-1, 2)
+    starts = np.broadcast_to(np.asarray(starts, dtype=float), ends.shape)
+    if not len(ends):
+        return np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
+    k = _FIRST_CHUNK
+    delta = ends - starts
     n = np.maximum(2, np.ceil(np.hypot(delta[:, 0], delta[:, 1]) / (0.25 * cell)).astype(np.int64) + 1)
     m = np.minimum(n, k)
     # t[j, i] = i / (n_j - 1) for the first m_j samples (the last of a short segment is 1.0),
@@ -249,8 +258,9 @@ def _blocked_near_start(world: World, a: np.ndarray, bs: np.ndarray, inflate: fl
     index = np.minimum(np.arange(k)[None, :], (m - 1)[:, None])
     t = index.astype(float) * (1.0 / (n - 1))[:, None]
     t[index == (n - 1)[:, None]] = 1.0
-    samples = a + t[:, :, None] * delta[:, None, :]
-    return ~point_free(world, samples.reshape(-1, 2), inflate).reshape(len(bs), k).all(axis=1)
+    samples = starts[:, None, :] + t[:, :, None] * delta[:, None, :]
+    blocked = ~point_free(world, samples.reshape(-1, 2), inflate).reshape(len(ends), k).all(axis=1)
+    return blocked, n <= k
 
 
 def _tighten(world: World, pts: np.ndarray, inflate: float, cell: float, sweeps: int = 40) -> np.ndarray:
@@ -266,26 +276,29 @@ def _tighten(world: World, pts: np.ndarray, inflate: float, cell: float, sweeps:
         i = 1
         while i < len(pts) - 1:
             a, b = pts[i - 1], pts[i + 1]
-            if _visible(world, a, b, inflate, cell):
-                pts = np.delete(pts, i, axis=0)
-                moved = True
-                continue
             mid = 0.5 * (a + b)
             here = float(np.hypot(*(pts[i] - a)) + np.hypot(*(b - pts[i])))
             # candidates: towards the neighbours' midpoint, or sliding along either segment
-            # (the latter frees a vertex stuck behind the corner it should hug)
-            for target in (mid, a, b):
-                for lam in (0.5, 0.2, 0.05):
-                    cand = pts[i] + lam * (target - pts[i])
-                    if float(np.hypot(*(cand - a)) + np.hypot(*(b - cand))) >= here - 1e-6:
-                        continue
-                    if _visible(world, a, cand, inflate, cell) and _visible(world, cand, b, inflate, cell):
-                        pts[i] = cand
-                        moved = True
-                        break
-                else:
-                    continue
-                break
+            # (the latter frees a vertex stuck behind the corner it should hug), in this order
+            moves = (pts[i] + lam * (target - pts[i]) for target in (mid, a, b) for lam in (0.5, 0.2, 0.05))
+            cands = [c for c in moves if float(np.hypot(*(c - a)) + np.hypot(*(b - c))) < here - 1e-6]
+            # the segments to test, a-b first, in one batch: exactly what _visible would say
+            starts = np.array([a] + [a] * len(cands) + cands)
+            ends = np.array([b] + cands + [b] * len(cands))
+            blocked, whole = _first_chunk(world, starts, ends, inflate, cell)
+
+            def visible(k: int) -> bool:
+                return not blocked[k] and (bool(whole[k]) or _visible(world, starts[k], ends[k], inflate, cell))
+
+            if visible(0):
+                pts = np.delete(pts, i, axis=0)
+                moved = True
+                continue
+            for k, cand in enumerate(cands, start=1):
+                if visible(k) and visible(k + len(cands)):
+                    pts[i] = cand
+                    moved = True
+                    break
             i += 1
         if not moved:
             break
