@@ -144,45 +144,54 @@ def _nearest_free_cell(grid: _Grid, world: World, xy: tuple[float, float], infla
 
 
 def _astar(grid: _Grid, s: tuple[int, int], g: tuple[int, int]) -> list[tuple[int, int]] | None:
-    # Python lists, not numpy arrays, in the loop: indexing them is several times faster
-    free = grid.free.tolist()
+    # Flat Python lists, not numpy arrays, in the loop (indexing them is several times
+    # faster), over the grid padded with a ring of blocked cells (no bounds tests). A flat
+    # index orders cells as (row, column) does, so the heap pops them in the same order.
     ny, nx = grid.free.shape
-    cost = [[math.inf] * nx for _ in range(ny)]
-    parent = [-1] * (nx * ny)  # flat index of the cell each cell was reached from
+    w = nx + 2
+    padded = np.zeros((ny + 2, w), dtype=bool)
+    padded[1:-1, 1:-1] = grid.free
+    free = padded.ravel().tolist()
+    cost = [math.inf] * len(free)
+    parent = [-1] * len(free)  # flat index of the cell each cell was reached from
+    moves = [(dy * w + dx, dy * w, dx, step) for dx, dy, step in _MOVES]
     gy, gx = g
+    goal = (gy + 1) * w + gx + 1
     sqrt2_minus_2 = _SQRT2 - 2.0
 
-    def h(iy: int, ix: int) -> float:  # octile distance: exact on an obstacle-free 8-grid
-        dx, dy = abs(ix - gx), abs(iy - gy)
+    def h(k: int) -> float:  # octile distance: exact on an obstacle-free 8-grid
+        iy, ix = divmod(k, w)
+        dx, dy = abs(ix - 1 - gx), abs(iy - 1 - gy)
         return (dx + dy) + sqrt2_minus_2 * min(dx, dy)
 
-    cost[s[0]][s[1]] = 0.0
-    heap = [(h(*s), 0.0, s[0], s[1])]
+    start = (s[0] + 1) * w + s[1] + 1
+    cost[start] = 0.0
+    heap = [(h(start), 0.0, start)]
     pop, push = heapq.heappop, heapq.heappush
     while heap:
-        _, c, iy, ix = pop(heap)
-        if c > cost[iy][ix]:
+        _, c, k = pop(heap)
+        if c > cost[k]:
             continue
-        if iy == gy and ix == gx:
+        if k == goal:
             break
-        row = free[iy]
-        for dx, dy, step in _MOVES:
-            jx, jy = ix + dx, iy + dy
-            if not (0 <= jx < nx and 0 <= jy < ny) or not free[jy][jx]:
+        for off, off_y, off_x, step in moves:
+            j = k + off
+            if not free[j]:
                 continue
-            if dx and dy and not (row[jx] and free[jy][ix]):
+            if off_y and off_x and not (free[k + off_x] and free[k + off_y]):
                 continue  # no diagonal squeeze between two blocked cells
             nc = c + step
-            if nc < cost[jy][jx]:
-                cost[jy][jx] = nc
-                parent[jy * nx + jx] = iy * nx + ix
-                push(heap, (nc + h(jy, jx), nc, jy, jx))
-    if not math.isfinite(cost[gy][gx]):
+            if nc < cost[j]:
+                cost[j] = nc
+                parent[j] = k
+                push(heap, (nc + h(j), nc, j))
+    if not math.isfinite(cost[goal]):
         return None
-    path = [g]
-    k = parent[gy * nx + gx]
+    path = []
+    k = goal
     while k >= 0:
-        path.append((k // nx, k % nx))
+        iy, ix = divmod(k, w)
+        path.append((iy - 1, ix - 1))
         k = parent[k]
     return path[::-1]
 
