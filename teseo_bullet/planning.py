@@ -327,6 +327,8 @@ def shortest_path(world: World, start_xy: tuple[float, float], goal_xy: tuple[fl
     s_xy = (float(start_xy[0]), float(start_xy[1]))
     g_xy = (float(goal_xy[0]), float(goal_xy[1]))
     for what, xy in (("start", s_xy), ("goal", g_xy)):
+        if not all(math.isfinite(v) for v in xy):
+            raise ConfigError(f"shortest_path: {what}: expected finite coordinates, got {xy}")
         if not point_free(world, np.array([xy]), inflate)[0]:
             raise NoPathError(f"{world.source}: {what} ({xy[0]:g}, {xy[1]:g}) is not free for a robot "
                               f"of radius {inflate:g} m")

@@ -147,7 +147,8 @@ class _Buckets:
         """The bucket of each (N, 2) point; points outside the grid take the nearest edge bucket
         (no obstacle is within w of them, so any bucket gives a value >= w)."""
         # clipped at 0 first, so truncating is flooring (as the members were placed)
-        i = np.minimum(np.maximum((pts - self.origin) / self.size, 0.0), self.last).astype(np.int64)
+        f = np.nan_to_num((pts - self.origin) / self.size, nan=0.0)  # a nan point: nan distances, any bucket
+        i = np.minimum(np.maximum(f, 0.0), self.last).astype(np.int64)
         return i[:, 1] * self.nx + i[:, 0]
 
 

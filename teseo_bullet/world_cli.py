@@ -15,7 +15,8 @@ from teseo_bullet.planning import MAX_CELL, MAX_GRID_CELLS, MIN_CELL
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     parser.add_argument("world", nargs="?", default="office", metavar="NAME_OR_PATH",
-                        help="a built-in world name or a .toml world file (default: office)")
+                        help="a built-in world name or a .toml world file (default: office; the limits on "
+                             "its numbers: docs/worlds.md, 'Limits')")
     parser.add_argument("--map", metavar="PNG", type=Path,
                         help="write a top-down map with the shortest path (.png, .pdf or .svg, in an existing folder)")
     parser.add_argument("--glb", metavar="FILE", type=Path, help="write the world as a binary glTF (GLB) scene (.glb)")
