@@ -684,7 +684,8 @@ def _suggest(word: str, choices: Any) -> str:
 def _check_keys(lab: str, where: str, table: dict[str, Any], known: tuple[str, ...]) -> None:
     for key in table:
         if key not in known:
-            path = f"{where}.{key}" if where else key
+            shown = key if _plain_name(key) else _show(key)
+            path = f"{where}.{shown}" if where else shown
             raise WorldError(f"{lab}: {path}: unknown key{_suggest(key, known)}")
 
 
