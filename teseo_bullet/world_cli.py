@@ -8,15 +8,16 @@ from pathlib import Path
 
 from teseo_bullet import checks
 from teseo_bullet.checks import MAX_ROBOT_RADIUS
-from teseo_bullet.errors import ConfigError
+from teseo_bullet.errors import ConfigError, TeseoError
 from teseo_bullet.planning import MAX_CELL, MAX_GRID_CELLS, MIN_CELL
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     parser.add_argument("world", nargs="?", default="office", metavar="NAME_OR_PATH",
-                        help="a built-in world name or a .toml world file (default: office; the limits on "
-                             "its numbers: docs/worlds.md, 'Limits')")
+                        help="a built-in world name, gen:N (the generated world of seed N), a .toml world file "
+                             "(default: office; the limits on its numbers: docs/worlds.md, 'Limits'), or 'generate' "
+                             "to write a generated world file")
     parser.add_argument("--map", metavar="PNG", type=Path,
                         help="write a top-down map with the shortest path (.png, .pdf or .svg, in an existing folder)")
     parser.add_argument("--glb", metavar="FILE", type=Path, help="write the world as a binary glTF (GLB) scene (.glb)")
@@ -28,6 +29,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cell", type=float, default=0.05, metavar="M",
                         help=f"planner grid step, {MIN_CELL:g} to {MAX_CELL:g} m (default 0.05 m); the grid may have "
                              f"at most {MAX_GRID_CELLS:,} cells")
+    gen = parser.add_argument_group("world generate", "teseo-bullet world generate --seed N [--out FILE]")
+    gen.add_argument("--seed", type=int, default=None, metavar="N", help="seed of the generated world (an integer >= 0)")
+    gen.add_argument("--out", type=Path, default=None, metavar="FILE",
+                     help="write the world file here (refused if it exists; default: print it)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -38,6 +43,10 @@ def main(args: argparse.Namespace) -> int:
     from teseo_bullet.planning import GridTooLargeError, NoPathError, grid_shape, shortest_path
     from teseo_bullet.world import ROBOT_RADIUS, load_world
 
+    if args.world == "generate":
+        return _generate(args)
+    if args.seed is not None or args.out is not None:
+        raise TeseoError("--seed and --out belong to 'teseo-bullet world generate --seed N [--out FILE]'")
     if args.list:
         for name in builtin_worlds():
             w = load_world(name)
@@ -93,3 +102,38 @@ def main(args: argparse.Namespace) -> int:
 
 def _write(path: Path, writer) -> None:  # noqa: ANN001 - a callable taking the path
     writer(path)  # the path was checked (checks.output_file) before any work
+
+
+def _generate(args: argparse.Namespace) -> int:
+    """``world generate``: print the generated world file of ``--seed``, or write it to ``--out``."""
+    import os
+    import sys
+    import tempfile
+
+    from teseo_bullet.worldgen import generate_toml
+
+    if args.seed is None or args.seed < 0:
+        raise TeseoError("generate: --seed N is required, with N an integer >= 0"
+                         + (f" (got {args.seed})" if args.seed is not None else ""))
+    if args.out is not None and (args.out.exists() or args.out.is_symlink()):
+        raise TeseoError(f"{args.out}: already exists; nothing written (remove it or choose another --out)")
+    text = generate_toml(args.seed)
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    folder = args.out.parent
+    if not folder.is_dir():
+        raise TeseoError(f"{args.out}: the folder {folder} does not exist")
+    # atomically: a temporary file in the same folder, then a hard link that refuses to clobber
+    fd, tmp = tempfile.mkstemp(prefix=f".{args.out.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        try:
+            os.link(tmp, args.out)
+        except FileExistsError:
+            raise TeseoError(f"{args.out}: already exists; nothing written (remove it or choose another --out)") from None
+    finally:
+        os.unlink(tmp)
+    print(f"world      gen-{args.seed} -> {args.out}")
+    return 0

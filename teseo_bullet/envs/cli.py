@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
@@ -24,13 +25,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="start from a random free pose in the world's 'office' region")
 
 
-def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dict[str, Any]:
-    """Drive ``env`` with its own reflex proposals until the goal or ``max_steps``; return the record."""
+def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool,
+              on_step: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Drive ``env`` with its own reflex proposals until the goal or ``max_steps``; return the record.
+
+    ``on_step`` is called with each step's info.
+    """
     obs, info = env.reset(seed=seed, options={"random_start": True} if random_start else None)
     xy = [(info["x"], info["y"])]
     behaviours: list[str] = []
     total = 0.0
-    collisions = emergencies = steps = 0
+    collisions = emergencies = steps = run = longest = 0
     reached = bool(info["reached"])
     while not reached and steps < max_steps:
         behaviours.append(info["reflex"])
@@ -39,14 +44,18 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dic
         total += z
         collisions += bool(info["collision"])
         emergencies += bool(info["emergency"])
+        run = run + 1 if info["emergency"] else 0
+        longest = max(longest, run)
         xy.append((info["x"], info["y"]))
         reached = bool(terminated)
+        if on_step is not None:
+            on_step(info)
     import numpy as np
 
     pts = np.asarray(xy)
     return {
         "reached": reached, "steps": steps, "total_reinforcement": total, "collisions": collisions,
-        "emergencies": emergencies, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
+        "emergencies": emergencies, "longest_emergency_run": longest, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
         "behaviours": Counter(behaviours), "xy": pts, "behaviour_per_step": behaviours,
     }
 
