@@ -105,7 +105,8 @@ def test_a_hall_of_posts_plans_through_the_rows():
     w = load_world_text(_posts(30), "posts")  # 900 posts, 18.3 m square
     plan = shortest_path(w, w.start[:2], w.goal)
     straight = math.dist(w.start[:2], w.goal)
-    # the free space is a lattice of 0.09 m lanes: the path keeps to them, well short of Manhattan
+    # the free space is a lattice of lanes 0.03 m wider than the robot: the path keeps to them,
+    # well short of the Manhattan length
     assert straight < plan.length < 2 * straight / math.sqrt(2)
     dense = np.concatenate([a + np.linspace(0, 1, 50)[:, None] * (b - a) for a, b in zip(plan.points[:-1], plan.points[1:])])
     assert w.signed_distance(dense).min() >= 0.23 - 1e-3
