@@ -231,6 +231,11 @@ COMMAND_LINES = [
     (["bench", "learner", "--repeats", "0"], ["--repeats"]),
     (["bench", "learner", "--seed", "-5"], ["--seed"]),
     (["bench", "nothing"], ["invalid choice"]),
+    (["bench", "reflexes", "--workers", "0"], ["--workers"]),
+    (["bench", "reflexes", "--worlds", "0"], ["--worlds"]),
+    (["bench", "reflexes", "--csv", "missing/r.csv"], ["--csv"]),
+    (["bench", "reflexes", "--csv", "a_file.txt"], ["--csv", "exists"]),
+    (["bench", "reflexes", "--world", "bad\nname.toml"], ["bad name.toml: no such world file"]),
     # run
     (["run", "papr"], ["did you mean 'paper'"]),
     (["run", "--seed", "-1", "--out", "new_ds"], ["--seed"]),
