@@ -432,3 +432,17 @@ def test_the_env_checks_its_arguments_and_reset_options_first(tmp_path):
             env.reset(seed=0, options={"random_start": True})
     finally:
         env.close()
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["run", "--out", "new_ds"], ["--out", "permission denied"]),
+    (["report", "ds"], ["--out (default DATASET/report)", "permission denied"]),
+    (["world", "--map", "m.png"], ["--map", "is not writable"]),
+    (["trial", "--plot", "t.png"], ["--plot", "is not writable"]),
+])
+def test_an_unwritable_folder_is_refused_first(arena, monkeypatch, capsys, argv, words):
+    # this suite may run as root, who can write anywhere: the folders are made to look read-only
+    from teseo_bullet import checks
+
+    monkeypatch.setattr(checks.os, "access", lambda path, mode: False)
+    _assert_refused(arena, monkeypatch, capsys, argv, words)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from teseo_bullet.checks import MAX_DPI, MAX_ROBOT_RADIUS, MIN_DPI
 
@@ -33,6 +34,8 @@ def main(args: argparse.Namespace) -> int:
     checks.integer("--dpi", args.dpi, MIN_DPI, MAX_DPI)
     if args.out is not None:
         checks.output_folder("--out", args.out)
+    elif Path(args.dataset).is_dir():  # the default, DATASET/report, must be writable too
+        checks.output_folder("--out (default DATASET/report)", Path(args.dataset) / "report")
     report = build_report(args.dataset, args.out, run=args.run, robot_radius=args.robot_radius, dpi=args.dpi)
     print(f"wrote {report.markdown} and {report.html} ({len(report.figures)} figures)")
     for note in report.notes:
