@@ -8,6 +8,10 @@ learned trajectories with the best possible one, and to draw random free starts.
 2. A* on the 8-connected grid (``heapq``), with an admissible octile heuristic;
 3. line-of-sight shortcutting in continuous space, so the length approaches the Euclidean
    shortest path (the grid path alone would be up to ≈ 8 % longer).
+
+The grid is built obstacle by obstacle, each evaluated only on the cells near it, so time
+and memory grow with the number of cells and each obstacle's own footprint, never with
+cells × obstacles; the grid itself is limited to :data:`MAX_GRID_CELLS` cells.
 """
 
 from __future__ import annotations
@@ -19,8 +23,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from teseo_bullet.errors import WorldError
+from teseo_bullet.errors import ConfigError, WorldError
 from teseo_bullet.world import ROBOT_RADIUS, World
+
+# Limits of the planner (docs/worlds.md, "Limits"): its grid step, and the cells of its grid
+# (≈ 25 bytes each while A* runs: 100 MB at the limit, e.g. 100 × 100 m at 0.05 m).
+MIN_CELL = 0.001  # m
+MAX_CELL = 20.0  # m: a 20 km world (the largest a file may describe) in 4,000,000 cells
+MAX_GRID_CELLS = 4_000_000
+_SAMPLES_PER_CHUNK = 4096  # segment samples tested at once by the line-of-sight check
+_FIRST_CHUNK = 64  # its first chunk (then doubling): most blocked segments are blocked early
 
 _SQRT2 = math.sqrt(2.0)
 _MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
@@ -29,6 +41,10 @@ _MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0),
 
 class NoPathError(WorldError):
     """No collision-free path exists between the two points for a robot of that size."""
+
+
+class GridTooLargeError(WorldError):
+    """The world is too large for the planner's grid at the cell size asked for."""
 
 
 @dataclass(frozen=True)
@@ -61,21 +77,48 @@ def point_free(world: World, points: np.ndarray, robot_radius: float = ROBOT_RAD
     xmin, ymin, xmax, ymax = world.bounds
     inside = ((pts[:, 0] - r >= xmin) & (pts[:, 0] + r <= xmax)
               & (pts[:, 1] - r >= ymin) & (pts[:, 1] + r <= ymax))
-    return inside & (world.signed_distance(pts) >= r)
+    # only obstacles closer than r matter: the distance query looks no further
+    return inside & (world.signed_distance(pts, within=r) >= r)
 
 
-def _grid(world: World, inflate: float, cell: float) -> _Grid:
-    if not (cell > 0 and math.isfinite(cell)):
-        raise ValueError(f"cell must be a positive number of metres, got {cell!r}")
+def grid_shape(world: World, cell: float) -> tuple[int, int]:
+    """(ny, nx) of the planner's grid over ``world`` at step ``cell`` (m), checked against the limits.
+
+    Raises :class:`~teseo_bullet.errors.ConfigError` for a cell outside [MIN_CELL, MAX_CELL]
+    and :class:`GridTooLargeError` (naming the smallest cell that fits) for a grid of more
+    than :data:`MAX_GRID_CELLS` cells. Allocates nothing.
+    """
+    if not (isinstance(cell, (int, float)) and math.isfinite(cell) and MIN_CELL <= cell <= MAX_CELL):
+        raise ConfigError(f"cell: expected a grid step from {MIN_CELL:g} to {MAX_CELL:g} m, got {cell!r}")
     xmin, ymin, xmax, ymax = world.bounds
     nx = max(1, int(math.floor((xmax - xmin) / cell)))
     ny = max(1, int(math.floor((ymax - ymin) / cell)))
+    if nx * ny > MAX_GRID_CELLS:
+        raise GridTooLargeError(
+            f"{world.source}: bounds {list(world.bounds)} make a planner grid of {nx:,} x {ny:,} cells at "
+            f"{cell:g} m (at most {MAX_GRID_CELLS:,}); use a cell of at least {smallest_cell(world):.3g} m")
+    return ny, nx
+
+
+def smallest_cell(world: World) -> float:
+    """The smallest grid step (m, at least 0.05) whose grid over ``world`` stays within MAX_GRID_CELLS."""
+    xmin, ymin, xmax, ymax = world.bounds
+    need = math.sqrt((xmax - xmin) * (ymax - ymin) / MAX_GRID_CELLS) * 1.01
+    return max(0.05, float(f"{need:.3g}"))
+
+
+def _grid(world: World, inflate: float, cell: float) -> _Grid:
+    ny, nx = grid_shape(world, cell)
+    xmin, ymin, xmax, ymax = world.bounds
     x0 = xmin + 0.5 * ((xmax - xmin) - (nx - 1) * cell)  # centre the lattice in the bounds
     y0 = ymin + 0.5 * ((ymax - ymin) - (ny - 1) * cell)
     xs = x0 + cell * np.arange(nx)
     ys = y0 + cell * np.arange(ny)
-    gx, gy = np.meshgrid(xs, ys)
-    free = point_free(world, np.column_stack([gx.ravel(), gy.ravel()]), inflate, 0.0).reshape(ny, nx)
+    # the same test as point_free, cell by cell: the disc inside the bounds, no obstacle
+    # closer than `inflate` (each obstacle evaluated only on the cells near it)
+    inside = ((((xs - inflate) >= xmin) & ((xs + inflate) <= xmax))[None, :]
+              & (((ys - inflate) >= ymin) & ((ys + inflate) <= ymax))[:, None])
+    free = inside & (world.signed_distance_grid(xs, ys, within=inflate) >= inflate)
     return _Grid(x0, y0, cell, free)
 
 
@@ -101,42 +144,55 @@ def _nearest_free_cell(grid: _Grid, world: World, xy: tuple[float, float], infla
 
 
 def _astar(grid: _Grid, s: tuple[int, int], g: tuple[int, int]) -> list[tuple[int, int]] | None:
-    free = grid.free
-    ny, nx = free.shape
-    cost = np.full((ny, nx), np.inf)
-    parent = np.full((ny, nx), -1, dtype=np.int64)
+    # Flat Python lists, not numpy arrays, in the loop (indexing them is several times
+    # faster), over the grid padded with a ring of blocked cells (no bounds tests). A flat
+    # index orders cells as (row, column) does, so the heap pops them in the same order.
+    ny, nx = grid.free.shape
+    w = nx + 2
+    padded = np.zeros((ny + 2, w), dtype=bool)
+    padded[1:-1, 1:-1] = grid.free
+    free = padded.ravel().tolist()
+    cost = [math.inf] * len(free)
+    parent = [-1] * len(free)  # flat index of the cell each cell was reached from
+    moves = [(dy * w + dx, dy * w, dx, step) for dx, dy, step in _MOVES]
     gy, gx = g
+    goal = (gy + 1) * w + gx + 1
+    sqrt2_minus_2 = _SQRT2 - 2.0
 
-    def h(iy: int, ix: int) -> float:  # octile distance: exact on an obstacle-free 8-grid
-        dx, dy = abs(ix - gx), abs(iy - gy)
-        return (dx + dy) + (_SQRT2 - 2.0) * min(dx, dy)
+    def h(k: int) -> float:  # octile distance: exact on an obstacle-free 8-grid
+        iy, ix = divmod(k, w)
+        dx, dy = abs(ix - 1 - gx), abs(iy - 1 - gy)
+        return (dx + dy) + sqrt2_minus_2 * min(dx, dy)
 
-    cost[s] = 0.0
-    heap = [(h(*s), 0.0, s[0], s[1])]
+    start = (s[0] + 1) * w + s[1] + 1
+    cost[start] = 0.0
+    heap = [(h(start), 0.0, start)]
+    pop, push = heapq.heappop, heapq.heappush
     while heap:
-        _, c, iy, ix = heapq.heappop(heap)
-        if c > cost[iy, ix]:
+        _, c, k = pop(heap)
+        if c > cost[k]:
             continue
-        if (iy, ix) == g:
+        if k == goal:
             break
-        for dx, dy, step in _MOVES:
-            jx, jy = ix + dx, iy + dy
-            if not (0 <= jx < nx and 0 <= jy < ny) or not free[jy, jx]:
+        for off, off_y, off_x, step in moves:
+            j = k + off
+            if not free[j]:
                 continue
-            if dx and dy and not (free[iy, jx] and free[jy, ix]):
+            if off_y and off_x and not (free[k + off_x] and free[k + off_y]):
                 continue  # no diagonal squeeze between two blocked cells
             nc = c + step
-            if nc < cost[jy, jx]:
-                cost[jy, jx] = nc
-                parent[jy, jx] = iy * nx + ix
-                heapq.heappush(heap, (nc + h(jy, jx), nc, jy, jx))
-    if not math.isfinite(cost[g]):
+            if nc < cost[j]:
+                cost[j] = nc
+                parent[j] = k
+                push(heap, (nc + h(j), nc, j))
+    if not math.isfinite(cost[goal]):
         return None
-    path = [g]
-    k = parent[g]
+    path = []
+    k = goal
     while k >= 0:
-        path.append((int(k // nx), int(k % nx)))
-        k = parent[path[-1]]
+        iy, ix = divmod(k, w)
+        path.append((iy - 1, ix - 1))
+        k = parent[k]
     return path[::-1]
 
 
@@ -150,8 +206,17 @@ def _visible(world: World, a: tuple[float, float] | np.ndarray, b: tuple[float, 
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     n = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (0.25 * cell))) + 1)
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    return bool(point_free(world, a + t * (b - a), inflate).all())
+    step = 1.0 / (n - 1)
+    i, chunk = 0, _FIRST_CHUNK
+    while i < n:  # in growing chunks from a, stopping at the first blocked sample
+        # np.linspace(0, 1, n)[i:j], bit for bit, without building all of it
+        t = np.arange(i, min(n, i + chunk), dtype=float) * step
+        if i + len(t) == n:
+            t[-1] = 1.0
+        if not point_free(world, a + t[:, None] * (b - a), inflate).all():
+            return False
+        i, chunk = i + len(t), min(2 * chunk, _SAMPLES_PER_CHUNK)
+    return True
 
 
 def _shortcut(world: World, pts: np.ndarray, inflate: float, cell: float) -> np.ndarray:
@@ -169,13 +234,42 @@ def _shortcut(world: World, pts: np.ndarray, inflate: float, cell: float) -> np.
     out = [0]
     i = 0
     while i < len(pts) - 1:
+        # most long segments are blocked near their start: find those in one batch first
+        early, _ = _first_chunk(world, pts[i], pts[i + 2:], inflate, cell)
         j = len(pts) - 1
-        while j > i + 1 and not _visible(world, pts[i], pts[j], inflate, cell):
+        while j > i + 1 and (early[j - i - 2] or not _visible(world, pts[i], pts[j], inflate, cell)):
             j -= 1
         out.append(j)
         i = j
     pts = pts[out]
     return _tighten(world, pts, inflate, cell)
+
+
+def _first_chunk(world: World, starts: np.ndarray, ends: np.ndarray, inflate: float,
+                 cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The first chunk of samples that ``_visible`` tests, for many segments at once.
+
+    ``starts`` and ``ends`` are (M, 2) (or a start (2,) shared by all). Returns, per segment,
+    whether one of those samples (the very same points) is blocked, so that the segment is
+    not visible, and whether the chunk held all of its samples, so that a segment not
+    blocked there is visible.
+    """
+    ends = np.asarray(ends, dtype=float).reshape(-1, 2)
+    starts = np.broadcast_to(np.asarray(starts, dtype=float), ends.shape)
+    if not len(ends):
+        return np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
+    k = _FIRST_CHUNK
+    delta = ends - starts
+    n = np.maximum(2, np.ceil(np.hypot(delta[:, 0], delta[:, 1]) / (0.25 * cell)).astype(np.int64) + 1)
+    m = np.minimum(n, k)
+    # t[j, i] = i / (n_j - 1) for the first m_j samples (the last of a short segment is 1.0),
+    # then repeated: a duplicate sample changes nothing
+    index = np.minimum(np.arange(k)[None, :], (m - 1)[:, None])
+    t = index.astype(float) * (1.0 / (n - 1))[:, None]
+    t[index == (n - 1)[:, None]] = 1.0
+    samples = starts[:, None, :] + t[:, :, None] * delta[:, None, :]
+    blocked = ~point_free(world, samples.reshape(-1, 2), inflate).reshape(len(ends), k).all(axis=1)
+    return blocked, n <= k
 
 
 def _tighten(world: World, pts: np.ndarray, inflate: float, cell: float, sweeps: int = 40) -> np.ndarray:
@@ -191,26 +285,29 @@ def _tighten(world: World, pts: np.ndarray, inflate: float, cell: float, sweeps:
         i = 1
         while i < len(pts) - 1:
             a, b = pts[i - 1], pts[i + 1]
-            if _visible(world, a, b, inflate, cell):
-                pts = np.delete(pts, i, axis=0)
-                moved = True
-                continue
             mid = 0.5 * (a + b)
             here = float(np.hypot(*(pts[i] - a)) + np.hypot(*(b - pts[i])))
             # candidates: towards the neighbours' midpoint, or sliding along either segment
-            # (the latter frees a vertex stuck behind the corner it should hug)
-            for target in (mid, a, b):
-                for lam in (0.5, 0.2, 0.05):
-                    cand = pts[i] + lam * (target - pts[i])
-                    if float(np.hypot(*(cand - a)) + np.hypot(*(b - cand))) >= here - 1e-6:
-                        continue
-                    if _visible(world, a, cand, inflate, cell) and _visible(world, cand, b, inflate, cell):
-                        pts[i] = cand
-                        moved = True
-                        break
-                else:
-                    continue
-                break
+            # (the latter frees a vertex stuck behind the corner it should hug), in this order
+            moves = (pts[i] + lam * (target - pts[i]) for target in (mid, a, b) for lam in (0.5, 0.2, 0.05))
+            cands = [c for c in moves if float(np.hypot(*(c - a)) + np.hypot(*(b - c))) < here - 1e-6]
+            # the segments to test, a-b first, in one batch: exactly what _visible would say
+            starts = np.array([a] + [a] * len(cands) + cands)
+            ends = np.array([b] + cands + [b] * len(cands))
+            blocked, whole = _first_chunk(world, starts, ends, inflate, cell)
+
+            def visible(k: int) -> bool:
+                return not blocked[k] and (bool(whole[k]) or _visible(world, starts[k], ends[k], inflate, cell))
+
+            if visible(0):
+                pts = np.delete(pts, i, axis=0)
+                moved = True
+                continue
+            for k, cand in enumerate(cands, start=1):
+                if visible(k) and visible(k + len(cands)):
+                    pts[i] = cand
+                    moved = True
+                    break
             i += 1
         if not moved:
             break
@@ -226,9 +323,12 @@ def shortest_path(world: World, start_xy: tuple[float, float], goal_xy: tuple[fl
     :class:`NoPathError` (a WorldError) when the two points are not connected.
     """
     inflate = robot_radius + clearance
+    grid_shape(world, cell)  # within the limits before any work
     s_xy = (float(start_xy[0]), float(start_xy[1]))
     g_xy = (float(goal_xy[0]), float(goal_xy[1]))
     for what, xy in (("start", s_xy), ("goal", g_xy)):
+        if not all(math.isfinite(v) for v in xy):
+            raise ConfigError(f"shortest_path: {what}: expected finite coordinates, got {xy}")
         if not point_free(world, np.array([xy]), inflate)[0]:
             raise NoPathError(f"{world.source}: {what} ({xy[0]:g}, {xy[1]:g}) is not free for a robot "
                               f"of radius {inflate:g} m")
@@ -310,11 +410,12 @@ def sample_free_start(world: World, region: str | tuple[float, float, float, flo
     """
     rect = world.region(region) if isinstance(region, str) else tuple(float(v) for v in region)
     xmin, ymin, xmax, ymax = rect
+    cell = smallest_cell(world)  # 0.05 m, or coarser for a world too large for that grid
     for _ in range(max_tries):
         x = float(rng.uniform(xmin, xmax))
         y = float(rng.uniform(ymin, ymax))
         heading = float(rng.uniform(-math.pi, math.pi))
         if point_free(world, np.array([[x, y]]), robot_radius)[0] and \
-                free_mask(world, np.array([x]), np.array([y]), robot_radius, reachable=True)[0, 0]:
+                free_mask(world, np.array([x]), np.array([y]), robot_radius, reachable=True, cell=cell)[0, 0]:
             return (x, y, heading)
     raise WorldError(f"{world.source}: region {region!r}: no free reachable point found in {max_tries} tries")

@@ -11,30 +11,29 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from teseo_bullet.errors import ConfigError
+from teseo_bullet import checks
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("dataset", type=Path, help="dataset folder (with manifest.json)")
-    parser.add_argument("--run", type=int, required=True, help="run number (0-based)")
-    parser.add_argument("--trial", type=int, required=True, help="trial number (1-based): the learner after it")
-    parser.add_argument("--out", type=Path, required=True, help=".npz file to write")
+    parser.add_argument("--run", type=int, required=True, help="run number (0-based): a complete run of the dataset")
+    parser.add_argument("--trial", type=int, required=True,
+                        help="trial number (1-based, at most the dataset's trials per run): the learner after it")
+    parser.add_argument("--out", type=Path, required=True, help=".npz file to write, in an existing folder")
 
 
 def main(args: argparse.Namespace) -> int:
+    from teseo_bullet.errors import DatasetError
     from teseo_bullet.experiments.dataset import Dataset
     from teseo_bullet.experiments.snapshots import controller_from_bytes
     from teseo_bullet.experiments.writer import atomic_write
 
-    out: Path = args.out
-    if out.suffix.lower() != ".npz":
-        raise ConfigError(f"--out: expected a .npz file name, got {str(out)!r}")
-    if not out.parent.is_dir():
-        raise ConfigError(f"--out: folder {str(out.parent)!r} does not exist")
-    if out.is_dir():
-        raise ConfigError(f"--out: {str(out)!r} is a folder")
+    out = checks.output_file("--out", args.out, (".npz",))
     ds = Dataset(args.dataset)
-    data = ds.snapshots(args.run, [args.trial])[args.trial]
+    try:  # the run and the trial are checked before any replay
+        data = ds.snapshots(args.run, [args.trial])[args.trial]
+    except DatasetError as exc:
+        raise DatasetError(f"--run {args.run} --trial {args.trial}: {exc}") from None
     learner = controller_from_bytes(data, str(out))
     atomic_write(out, data)
     how = "copied from its file" if ds.snapshot_mode == "files" else "replayed from the recorded steps"
