@@ -192,7 +192,7 @@ COMMAND_LINES = [
     (["world", "generate", "--seed", "-1"], ["--seed N is required"]),
     (["world", "generate", "--seed", "1", "--out", "missing/w.toml"], ["does not exist"]),
     (["world", "generate", "--seed", "1", "--out", "good.toml"], ["good.toml: already exists"]),
-    (["world", "office", "--seed", "3"], ["--seed and --out belong to"]),
+    (["world", "office", "--seed", "3"], ["--seed, --out and --count belong to"]),
     (["run", "--world", "gen:x", "--out", "new_ds"], ["expected gen:N"]),
     (["world", "missing.toml"], ["missing.toml: no such world file"]),
     (["world", "dir.toml"], ["dir.toml: no such world file"]),
