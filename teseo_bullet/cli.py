@@ -27,6 +27,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                    "write the learner after a trial of a dataset as a .npz file (replayed from the steps if not stored)"),
     "report": ("teseo_bullet.analysis.cli", "write the paper's figures and Table 1 for a dataset"),
     "trial": ("teseo_bullet.envs.cli", "drive one reflex-only trial in a world; print its outcome and plot it"),
+    "route-probe": ("teseo_bullet.envs.route_probe",
+                    "hold a deviation for n decisions from a world's start, then the reflexes: is the shortcut gradual?"),
     "world": ("teseo_bullet.world_cli", "check a world file, draw its map, export it as GLB"),
     "snapshot": ("teseo_bullet.sim.cli", "render a headless 3-D picture of the robot in a world"),
     "bench": ("teseo_bullet.bench", "benchmarks: 'bench sim' (decision steps/s), 'bench learner' (µs per decision), 'bench reflexes' (reflex quality)"),

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import argparse
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
+
+import numpy as np
+
+from teseo_bullet.task.situation import IR_SLICE
 
 BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
 
@@ -17,17 +22,31 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--random-start", action="store_true", help="start from a random free pose in the office")
 
 
-def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dict[str, Any]:
-    """Drive ``env`` with its own reflex proposals until the goal or ``max_steps``; return the record."""
+# Overrides the reflexes: (decision index from 0, info before it) -> α in degrees, or None to
+# take the reflexes' proposal.
+Override = Callable[[int, dict[str, Any]], "float | None"]
+
+
+def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool,
+              override: Override | None = None) -> dict[str, Any]:
+    """Drive ``env`` with its own reflex proposals until the goal or ``max_steps``; return the record.
+
+    ``override`` may replace some decisions (the route probe holds a deviation with it); those
+    steps are marked ``"override"`` in ``behaviour_per_step``. ``ir_steps`` counts the decisions
+    taken in a situation with any IR component below 1 (something within the IR's 0.6 m).
+    """
     obs, info = env.reset(seed=seed, options={"random_start": True} if random_start else None)
     xy = [(info["x"], info["y"])]
     behaviours: list[str] = []
     total = 0.0
-    collisions = emergencies = steps = run = longest = 0
+    collisions = emergencies = steps = run = longest = ir_steps = 0
     reached = bool(info["reached"])
     while not reached and steps < max_steps:
-        behaviours.append(info["reflex"])
-        obs, z, terminated, truncated, info = env.step([info["reflex_action"]])
+        taken = None if override is None else override(steps, info)
+        behaviours.append(info["reflex"] if taken is None else "override")
+        ir_steps += bool(np.min(obs[IR_SLICE]) < 1.0)
+        action = info["reflex_action"] if taken is None else float(taken) / 180.0
+        obs, z, terminated, truncated, info = env.step([action])
         steps += 1
         total += z
         collisions += bool(info["collision"])
@@ -36,12 +55,10 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool) -> dic
         longest = max(longest, run)
         xy.append((info["x"], info["y"]))
         reached = bool(terminated)
-    import numpy as np
-
     pts = np.asarray(xy)
     return {
         "reached": reached, "steps": steps, "total_reinforcement": total, "collisions": collisions,
-        "emergencies": emergencies, "longest_emergency_run": longest, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
+        "emergencies": emergencies, "longest_emergency_run": longest, "ir_steps": ir_steps, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
         "behaviours": Counter(behaviours), "xy": pts, "behaviour_per_step": behaviours,
     }
 
@@ -54,8 +71,6 @@ def main(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import numpy as np
-
     from teseo_bullet.envs.office import OfficeEnv
     from teseo_bullet.plotting import Trajectory, plot_world
 
