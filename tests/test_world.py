@@ -169,7 +169,7 @@ def office_path(builtins):
 def test_builtins_load_with_descriptions_and_regions(builtins):
     from teseo_bullet._resources import builtin_worlds
 
-    assert builtin_worlds() == ["office", "office-box", "office-goal2"]
+    assert builtin_worlds() == ["office", "office-box", "office-goal2", "office-v1", "office-v1-box", "office-v1-goal2"]
     for name, w in builtins.items():
         assert w.name == name and w.description
         assert {"office", "corridor", "probe"} <= set(w.regions)
@@ -190,8 +190,32 @@ def test_builtin_shortest_path_is_9_to_11_m_and_fits_a_075_m_disc(builtins, name
     assert wide.length < plan.length + 1.0
 
 
-def test_office_door_frame_is_thin_and_the_straight_line_leads_into_the_pocket(builtins, office_path):
+def test_office_door_frame_is_thin_and_the_straight_line_meets_the_desk(builtins, office_path):
     w = builtins["office"]
+    frames = [o for o in w.obstacles if o.kind == "door_frame" and o.name.startswith("door_frame")]
+    assert len(frames) == 2 and all(o.size[0] == 0.05 for o in frames)
+    gap = (frames[1].center[0] - frames[1].size[0] / 2) - (frames[0].center[0] + frames[0].size[0] / 2)
+    assert gap == pytest.approx(0.95)
+    # heading straight for the goal: the first thing hit is the desk
+    s, g = np.array(w.start[:2]), np.array(w.goal)
+    t = np.linspace(0.0, 1.0, 4001)[:, None]
+    line = s + t * (g - s)
+    hit = next(i for i in range(len(line)) if w.signed_distance(line[i:i + 1])[0] < ROBOT_RADIUS)
+    nearest = min(w.obstacles, key=lambda o: o.signed_distance(line[hit:hit + 1])[0])
+    assert nearest.name == "desk"
+    # the strip between the north wall and the cabinet, past the door, is a dead end: from
+    # inside it the way to the goal goes back west to the door
+    inside = (3.9, 3.1)
+    assert free_mask(w, np.array([inside[0]]), np.array([inside[1]]), reachable=True)[0, 0]
+    plan = shortest_path(w, inside, w.goal)
+    assert plan.points[1][0] < frames[1].center[0]
+    # the shortest path from the start goes round the desk's north end and through the door
+    assert office_path.points[1][1] > w.obstacle("desk").center[1] + w.obstacle("desk").size[1] / 2
+
+
+def test_office_v1_door_frame_is_thin_and_the_straight_line_leads_into_the_pocket():
+    # facts of the first office, kept as office-v1 for comparison
+    w = load_world("office-v1")
     frames = [o for o in w.obstacles if o.kind == "door_frame" and o.name.startswith("door_frame")]
     assert len(frames) == 2 and all(o.size[0] == 0.05 for o in frames)
     gap = (frames[1].center[0] - frames[1].size[0] / 2) - (frames[0].center[0] + frames[0].size[0] / 2)
@@ -308,7 +332,7 @@ def test_cli_prints_summary_and_writes_files(tmp_path, capsys):
     png, glb, toml = tmp_path / "m.png", tmp_path / "w.glb", tmp_path / "w.toml"
     assert _run_cli(["office", "--map", str(png), "--glb", str(glb), "--toml", str(toml)]) == 0
     out = capsys.readouterr().out
-    assert "shortest   10." in out and "obstacles  29" in out
+    assert "shortest   10." in out and "obstacles  28" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert glb.read_bytes()[:4] == b"glTF"
     assert load_world(toml).obstacles == load_world("office").obstacles

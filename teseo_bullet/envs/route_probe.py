@@ -91,7 +91,7 @@ def check_grid(deviations: Sequence[float], holds: Sequence[int], at_steps: Sequ
     for name, values, lo in (("hold", holds, 1), ("at-step", at_steps, 0)):
         for v in values:
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or not lo <= v < MAX_STEPS:
-                raise ConfigError(f"route probe: a {name} must be an integer in [{lo}, {MAX_STEPS - 1}], got {v!r}")
+                raise ConfigError(f"route probe: {name} must be an integer in [{lo}, {MAX_STEPS - 1}], got {v!r}")
 
 
 def route_probe(env: OfficeEnv, deviations: Sequence[float] = DEFAULT_DEVIATIONS,
@@ -245,6 +245,12 @@ def main(args: argparse.Namespace) -> int:
                 mark = "*" if r["reached"] and r["steps"] < reflex.steps else " "
                 cells.append(f"{int(r['steps']):>4d}{mark}" if r["reached"] else "   - ")
             print("  " + f"{a:+7.1f}" + "".join(cells))
+    reached = table[table["reached"]]
+    if len(reached):
+        best = reached.sort_values(["steps", "total_reinforcement"], ascending=[True, False]).iloc[0]
+        print(f"\n  best probe         α {best['deviation_deg']:+g}° for {int(best['hold'])} from step {int(best['at_step'])}: "
+              f"{int(best['steps'])} steps, z {best['total_reinforcement']:.1f}, {int(best['collisions'])} contacts, "
+              f"IR sees something at {best['ir_share']:.0%} of decisions")
     if csv is not None:
         tmp = csv.with_name(csv.name + ".tmp")
         table.assign(world=world.name, seed=args.seed).to_csv(tmp, index=False)
