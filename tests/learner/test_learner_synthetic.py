@@ -145,11 +145,11 @@ def test_the_learner_cuts_steps_to_goal_by_30_percent_over_ten_seeds():
 def test_a_world_file_flattens_to_its_rectangles():
     from teseo_bullet.world import load_world
 
-    world = load_world("office")
+    world = load_world("office-v1")  # facts of the first office, kept as office-v1
     flat = SyntheticWorld.from_world(world, start_offset=(0.05, -0.02))
     assert len(flat.boxes) == len(world.obstacles)
     by_name = dict(zip((ob.name for ob in world.obstacles), flat.boxes))
-    # office.toml: desk centre (3.7, 2.25), size 1.6 x 0.7; table a cylinder of diameter 0.7 at (1.65, 2.0)
+    # office-v1.toml: desk centre (3.7, 2.25), size 1.6 x 0.7; table a cylinder of diameter 0.7 at (1.65, 2.0)
     assert by_name["desk"] == pytest.approx((2.9, 1.9, 4.5, 2.6))
     assert by_name["table"] == pytest.approx((1.3, 1.65, 2.0, 2.35))
     assert flat.bounds == world.bounds and flat.goal == world.goal and flat.goal_radius == world.goal_radius
@@ -160,7 +160,7 @@ def test_a_world_file_flattens_to_its_rectangles():
 def test_the_robots_own_reflexes_drive_the_flattened_office_to_the_goal():
     from teseo_bullet.world import load_world
 
-    world = load_world("office")
+    world = load_world("office-v1")  # the first office's dead-end pocket, kept as office-v1
     lengths = []
     for offset in ((0.0, 0.0), (0.1, 0.0), (0.0, 0.1), (-0.1, -0.05)):
         task = SyntheticTask(SyntheticWorld.from_world(world, start_offset=offset), reflexes="robot")
