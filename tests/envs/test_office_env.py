@@ -118,8 +118,9 @@ def test_out_of_range_actions_are_clipped(env):
 
 def test_action_is_relative_to_the_goal_direction_and_the_turret_faces_the_goal():
     # Exact sensing and odometry, in the open corridor, goal due east: α = +90° (action 0.5)
-    # moves 0.25 m north; afterwards the turret points at the goal.
-    e = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
+    # moves 0.25 m north; afterwards the turret points at the goal. The distances below are
+    # of the first office's corridor (no door frame above that point), kept as office-v1.
+    e = OfficeEnv(world="office-v1", sensor_noise=0.0, odometry_noise=0.0)
     try:
         gx, gy = e.world.goal
         obs, info = e.reset(seed=0, options={"start": (gx - 3.0, gy, 1.0)})
