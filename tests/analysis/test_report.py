@@ -56,8 +56,13 @@ def test_report_builds_every_figure_and_table1(paper_dataset, tmp_path):
     world = ds.world()
     shortest = shortest_path(world, world.start[:2], world.goal, robot_radius=0.23).length
     last = ds.trials().query("trial == 3")
-    assert table.loc["path_efficiency", "mean"] == pytest.approx((last["path_length"] / shortest).mean(), rel=1e-6)
-    assert table.loc["shortest_path", "mean"] == pytest.approx(shortest, rel=1e-6)  # trials store start/goal as float32
+    # from each trial's stored start (float32), as the report plans it: the planner's length may
+    # move by a millimetre with the start's last bits
+    stored = [shortest_path(world, (float(r.start_x), float(r.start_y)), world.goal, robot_radius=0.23).length
+              for r in last.itertuples()]
+    assert table.loc["path_efficiency", "mean"] == pytest.approx((last["path_length"] / stored).mean(), rel=1e-6)
+    assert table.loc["shortest_path", "mean"] == pytest.approx(sum(stored) / len(stored), rel=1e-6)
+    assert table.loc["shortest_path", "mean"] == pytest.approx(shortest, abs=0.005)  # the world's own start
     assert (tmp_path / "out" / "table1.csv").is_file()
 
 
