@@ -184,7 +184,9 @@ def test_builtins_load_with_descriptions_and_regions(builtins):
 def test_builtin_shortest_path_is_9_to_11_m_and_fits_a_075_m_disc(builtins, name):
     w = builtins[name]
     plan = shortest_path(w, w.start[:2], w.goal)
-    assert 9.0 <= plan.length <= 11.0
+    # SPEC §1's 9–11 m is the office's; office-goal2's goal, 4.3 m west of the door, is nearer (7.8 m)
+    lo = 7.5 if name == "office-goal2" else 9.0
+    assert lo <= plan.length <= 11.0
     # every gap on the way leaves >= 0.75 m: a disc of 0.75 m diameter still gets through
     wide = shortest_path(w, w.start[:2], w.goal, clearance=0.75 / 2 - ROBOT_RADIUS)
     assert wide.length < plan.length + 1.0

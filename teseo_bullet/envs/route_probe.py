@@ -177,6 +177,21 @@ def _numbers(text: str, kind: type, option: str) -> list:
                           f"{' or LO..HI' if kind is int else ''}, got {text!r}") from None
 
 
+def _waypoints(text: str) -> np.ndarray:
+    """'x,y x,y ...' as an (N, 2) array of at least two finite points; ConfigError otherwise."""
+    try:
+        pts = np.array([[float(v) for v in p.split(",")] for p in text.split()], dtype=float)
+    except ValueError:
+        pts = np.zeros((0, 0))
+    if pts.ndim != 2 or pts.shape[1:] != (2,) or len(pts) < 2 or not np.isfinite(pts).all():
+        raise ConfigError(f"--waypoints: expected at least two space-separated x,y points, got {text!r}")
+    return pts
+
+
+def _length(points: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", default="office", help="built-in world name or a .toml path (default: office)")
     parser.add_argument("--deviations", default=",".join(f"{a:g}" for a in DEFAULT_DEVIATIONS), metavar="A,B,...",
@@ -188,6 +203,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of every probe's noise (default: 0)")
     parser.add_argument("--path-clearance", type=float, default=PATH_CLEARANCE_M, metavar="M",
                         help=f"extra clearance of the planner's path that is driven (default: {PATH_CLEARANCE_M} m)")
+    parser.add_argument("--waypoints", default=None, metavar="X,Y X,Y ...",
+                        help="also drive this polyline (m, space-separated points) and report its IR share")
     parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per probe to this new CSV file")
 
 
@@ -201,6 +218,7 @@ def main(args: argparse.Namespace) -> int:
     check_grid(deviations, holds, at_steps)
     if not (math.isfinite(args.path_clearance) and args.path_clearance >= 0):
         raise ConfigError(f"--path-clearance: expected a number of metres >= 0, got {args.path_clearance}")
+    waypoints = _waypoints(args.waypoints) if args.waypoints else None
     csv = Path(args.csv) if args.csv else None
     if csv is not None:
         if csv.exists():
@@ -219,6 +237,7 @@ def main(args: argparse.Namespace) -> int:
             along_plan = follow_path(env, driven.points, seed=args.seed)
         except NoPathError:
             driven = along_plan = None
+        along_route = follow_path(env, waypoints, seed=args.seed) if waypoints is not None else None
     finally:
         env.close()
     shortest_steps = plan.length / step_m
@@ -234,6 +253,11 @@ def main(args: argparse.Namespace) -> int:
               f"{along_plan.steps} steps{'' if along_plan.reached else ' (not reached)'}, z {along_plan.total_reinforcement:.1f}, "
               f"{along_plan.collisions} contacts, {along_plan.emergencies} emergencies, "
               f"IR sees something at {along_plan.ir_share:.0%} of decisions")
+    if along_route is not None:
+        print(f"  given waypoints    {_length(waypoints):.2f} m, driven in {along_route.steps} steps"
+              f"{'' if along_route.reached else ' (not reached)'}, z {along_route.total_reinforcement:.1f}, "
+              f"{along_route.collisions} contacts, {along_route.emergencies} emergencies, "
+              f"IR sees something at {along_route.ir_share:.0%} of decisions")
     for k, part in table.groupby("at_step", sort=True):
         print(f"\n  at step {k}: steps to the goal ('-' not reached in {MAX_STEPS}; '*' shorter than the reflexes'"
               f" {reflex.steps}); {shorter_share(part, reflex.steps, shortest_steps):.0%} of probes shorter")

@@ -114,6 +114,7 @@ def test_bad_grids_are_config_errors(env) -> None:
     (["--hold", "3..1"], "--hold: expected comma-separated integers or LO..HI"),
     (["--at-step", "-1"], "at-step must be an integer in [0, 299]"),
     (["--path-clearance", "-0.1"], "--path-clearance: expected a number of metres >= 0"),
+    (["--waypoints", "1,2 3"], "--waypoints: expected at least two space-separated x,y points"),
 ])
 def test_cli_input_errors_are_one_line_exit_2_and_write_nothing(tmp_path, argv, message) -> None:
     csv = tmp_path / "probe.csv"
@@ -137,9 +138,11 @@ def test_cli_prints_the_table_and_writes_the_csv(tmp_path, capsys) -> None:
     csv = tmp_path / "probe.csv"
     parser = argparse.ArgumentParser()
     rp.configure(parser)
-    args = parser.parse_args(["--world", str(world), "--deviations=0,180", "--hold", "1..2", "--csv", str(csv)])
+    args = parser.parse_args(["--world", str(world), "--deviations=0,180", "--hold", "1..2", "--csv", str(csv),
+                              "--waypoints", "2,2 3.8,3 5.6,2"])
     assert rp.main(args) == 0
     out = capsys.readouterr().out
     assert "reflexes alone" in out and "shortest path      3.60 m = 14.4 steps" in out and "+180.0" in out
+    assert "given waypoints    4.12 m" in out
     back = pd.read_csv(csv)
     assert len(back) == 4 and set(COLUMNS) <= set(back.columns) and (back["world"] == "probe-room").all()
