@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -346,13 +347,20 @@ def test_missing_ray_names_the_install_command(tmp_path, capsys, monkeypatch):
 def test_ctrl_c_on_a_worker_pool_keeps_completed_runs(small_dataset, tmp_path):
     out = tmp_path / "interrupted"
     cmd = [sys.executable, "-m", "teseo_bullet.cli", "run", *SMALL_ARGS, "--workers", "2", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 120
-    while _complete_runs(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole process group
-    _, err = proc.communicate(timeout=60)
-    done = _complete_runs(out)
+    # The interrupt must land while a run is still going: the last run ends a few tenths of a
+    # second after the first (0.4 s in the office), and on a busy machine the signal can come
+    # after it. Then nothing was interrupted, and the test starts again afresh.
+    for _attempt in range(5):
+        shutil.rmtree(out, ignore_errors=True)
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        deadline = time.monotonic() + 120
+        while _complete_runs(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole process group
+        _, err = proc.communicate(timeout=60)
+        done = _complete_runs(out)
+        if not (proc.returncode == 0 and done == SMALL_RUNS):
+            break
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "teseo-bullet run: interrupted"
     assert 1 <= done < SMALL_RUNS
