@@ -5,7 +5,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -344,35 +343,34 @@ def test_missing_ray_names_the_install_command(tmp_path, capsys, monkeypatch):
     assert not out.exists()
 
 
-def test_ctrl_c_on_a_worker_pool_keeps_completed_runs(small_dataset, tmp_path):
+def test_ctrl_c_on_a_worker_pool_keeps_completed_runs(tmp_path):
+    # Eight short runs on two workers: when the first run is complete, six or seven are still
+    # to go (seconds of work), so the interrupt lands while runs are going whatever the
+    # machine's load. The reference is the same job in one process.
+    args = ["--runs", "8", "--trials", "2", "--max-steps", "25", "--seed", "7", "--quiet"]
+    ref = tmp_path / "ref"
+    assert run_cli("run", *args, "--workers", "1", "--out", str(ref)) == 0
     out = tmp_path / "interrupted"
-    cmd = [sys.executable, "-m", "teseo_bullet.cli", "run", *SMALL_ARGS, "--workers", "2", "--out", str(out)]
-    # The interrupt must land while a run is still going: the last run ends a few tenths of a
-    # second after the first (0.4 s in the office), and on a busy machine the signal can come
-    # after it. Then nothing was interrupted, and the test starts again afresh.
-    for _attempt in range(5):
-        shutil.rmtree(out, ignore_errors=True)
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
-        deadline = time.monotonic() + 120
-        while _complete_runs(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.01)
-        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole process group
-        _, err = proc.communicate(timeout=60)
-        done = _complete_runs(out)
-        if not (proc.returncode == 0 and done == SMALL_RUNS):
-            break
+    cmd = [sys.executable, "-m", "teseo_bullet.cli", "run", *args, "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while _complete_runs(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C does: the whole process group
+    _, err = proc.communicate(timeout=60)
+    done = _complete_runs(out)
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "teseo-bullet run: interrupted"
-    assert 1 <= done < SMALL_RUNS
+    assert 1 <= done < 8
     m = json.loads((out / "manifest.json").read_text())
-    ref = json.loads((small_dataset / "manifest.json").read_text())
+    expected = json.loads((ref / "manifest.json").read_text())
     for r in m["runs"]:
         if r["status"] == "complete":  # its files are there, exactly as in an uninterrupted run
-            assert r["files"] == ref["runs"][r["run"]]["files"]
+            assert r["files"] == expected["runs"][r["run"]]["files"]
             for rel in r["files"]:
-                assert (out / rel).read_bytes() == (small_dataset / rel).read_bytes()
-    assert run_cli("run", *SMALL_ARGS, "--workers", "2", "--out", str(out), "--resume") == 0
-    assert dataset_files(out) == dataset_files(small_dataset)
+                assert (out / rel).read_bytes() == (ref / rel).read_bytes()
+    assert run_cli("run", *args, "--workers", "2", "--out", str(out), "--resume") == 0
+    assert dataset_files(out) == dataset_files(ref)
 
 
 def test_opportunity_column_matches_the_decisions(small_dataset):
