@@ -64,6 +64,14 @@ def output_file(option: str, path: str | Path, suffixes: Iterable[str]) -> Path:
     return p
 
 
+def new_file(option: str, path: str | Path, suffixes: Iterable[str]) -> Path:
+    """A file to create: like :func:`output_file`, and refused when it already exists."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{option}: {str(p)!r} exists; give a new file")
+    return output_file(option, p, suffixes)
+
+
 def output_folder(option: str, path: str | Path) -> Path:
     """A folder to write into, existing or creatable: no part of it is a file, and the
     nearest existing folder on the way is writable. Creates nothing."""

@@ -168,22 +168,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     import os
     import platform
-    from pathlib import Path
 
-    from teseo_bullet.errors import ConfigError
+    from teseo_bullet import checks
     from teseo_bullet.sim.bench import cpu_name, pybullet_version
     from teseo_bullet.world import load_world
 
     for name, lo, hi in (("worlds", 1, 10_000), ("starts", 1, 1_000), ("workers", 1, 64), ("first", 0, 2**31 - 1)):
-        v = getattr(args, name)
-        if not lo <= v <= hi:
-            raise ConfigError(f"--{name}: expected an integer in [{lo}, {hi}], got {v}")
-    csv = Path(args.csv) if args.csv else None
-    if csv is not None:
-        if csv.exists():
-            raise ConfigError(f"--csv: {csv} exists; give a new file")
-        if not csv.parent.is_dir():
-            raise ConfigError(f"--csv: {csv.parent} is not a directory")
+        checks.integer(f"--{name}", getattr(args, name), lo, hi)
+    csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
     worlds = args.world or [f"gen:{s}" for s in range(args.first, args.first + args.worlds)]
     for w in worlds:
         load_world(w)  # every world checked before any trial

@@ -19,12 +19,12 @@ import argparse
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from teseo_bullet.envs.cli import run_trial
+from teseo_bullet import checks
 from teseo_bullet.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -219,12 +219,7 @@ def main(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.path_clearance) and args.path_clearance >= 0):
         raise ConfigError(f"--path-clearance: expected a number of metres >= 0, got {args.path_clearance}")
     waypoints = _waypoints(args.waypoints) if args.waypoints else None
-    csv = Path(args.csv) if args.csv else None
-    if csv is not None:
-        if csv.exists():
-            raise ConfigError(f"--csv: {csv} exists; give a new file")
-        if not csv.parent.is_dir():
-            raise ConfigError(f"--csv: {csv.parent} is not a directory")
+    csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
     env = OfficeEnv(world=args.world)
     try:
         world = env.world
