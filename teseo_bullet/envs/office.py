@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 import os
 import sys
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ import numpy as np
 from gymnasium import spaces
 
 from teseo_bullet.errors import ConfigError, WorldError
-from teseo_bullet.sim.config import OdometryConfig, SimConfig
+from teseo_bullet.sim.config import OdometryConfig, SimConfig, flat_from_dict
 from teseo_bullet.sim.types import Pose, wrap_angle
 from teseo_bullet.task.reflexes import ReflexConfig, Reflexes
 from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, reinforcement
@@ -79,12 +80,44 @@ class OfficeEnvConfig:
                 raise ConfigError(f"OfficeEnvConfig.{name}: expected an integer >= 16, got {v!r}")
         self.situation  # validates goal_decay_m
 
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> OfficeEnvConfig:
+        """Inverse of ``config_to_dict(config)`` (a dataset manifest's ``config.env``).
+
+        Unknown keys raise :class:`ConfigError` naming them, as :meth:`SimConfig.from_dict` does.
+        """
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"OfficeEnvConfig: expected a mapping, got {type(data).__name__}")
+        nested = {"odometry": OdometryConfig, "reinforcement": ReinforcementConfig, "reflexes": ReflexConfig}
+        known = {f.name for f in fields(cls)}
+        parts: dict[str, Any] = {}
+        for key, value in data.items():
+            if key not in known:
+                raise ConfigError(f"OfficeEnvConfig: unknown key {key!r} (known: {', '.join(sorted(known))})")
+            if key == "sim":
+                parts[key] = SimConfig.from_dict(value)
+            elif key in nested:
+                parts[key] = flat_from_dict(nested[key], value, f"OfficeEnvConfig.{key}")
+            else:
+                parts[key] = value
+        return cls(**parts)
+
     @property
     def situation(self) -> SituationConfig:
         """The 40-vector's scaling, with the sensors' own maximum ranges."""
         s = self.sim.sensing
         return SituationConfig(ir_max_range_m=s.ir_max_range, sonar_max_range_m=s.sonar_max_range,
                                goal_decay_m=self.goal_decay_m)
+
+
+def _world_from_mapping(entry: Mapping[str, Any]) -> World:
+    """A world from its stored text: ``{"text": ..., "name": ...}`` (other keys ignored)."""
+    from teseo_bullet.world import load_world_text
+
+    text, name = entry.get("text"), entry.get("name", "world")
+    if not isinstance(text, str) or not isinstance(name, str):
+        raise ConfigError("OfficeEnv: a world given as a mapping needs its file's 'text' (and 'name') as strings")
+    return load_world_text(text, name)
 
 
 def _has_display() -> bool:
@@ -145,13 +178,16 @@ class OfficeEnv(gym.Env):
 
     | keyword | meaning |
     |---------|---------|
-    | ``world`` | built-in world name, a ``.toml`` path, or a :class:`~teseo_bullet.world.World` (default ``"office"``) |
+    | ``world`` | built-in world name, a ``.toml`` path, a :class:`~teseo_bullet.world.World`, or a mapping with the world file's ``text`` and ``name``, as a dataset's manifest stores it (default ``"office"``) |
     | ``start`` | (x, y, heading rad) start pose; default the world's |
     | ``goal`` | (x, y) goal; default the world's |
     | ``sensor_noise`` | scale of the sensors' noise (1 = ``config.sim.sensing``'s, 0 = exact) |
     | ``odometry_noise`` | scale of the odometry noise (1 = ``config.odometry``'s, 0 = exact) |
     | ``render_mode`` | ``None``, ``"rgb_array"`` (headless camera image) or ``"human"`` (PyBullet GUI; needs a display) |
-    | ``config`` | an :class:`OfficeEnvConfig` |
+    | ``config`` | an :class:`OfficeEnvConfig`, or its plain dict (a manifest's ``config.env``) |
+
+    The mapping forms are JSON-ready, so an env spec holding them can be stored (a Minari
+    export does: ``docs/export.md``) and ``gym.make`` rebuilds the same env from it.
 
     ``reset(seed=..., options=...)``: options may give ``start`` (x, y, heading), or
     ``random_start=True`` (a free, reachable start in ``config.start_region``, uniform heading),
@@ -178,6 +214,8 @@ class OfficeEnv(gym.Env):
         config: OfficeEnvConfig | None = None,
     ) -> None:
         super().__init__()
+        if isinstance(config, Mapping):
+            config = OfficeEnvConfig.from_dict(config)
         self.config = OfficeEnvConfig() if config is None else config
         if not isinstance(self.config, OfficeEnvConfig):
             raise ConfigError(f"OfficeEnv: config must be an OfficeEnvConfig, got {type(config).__name__}")
@@ -189,7 +227,8 @@ class OfficeEnv(gym.Env):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"OfficeEnv: {name} must be a finite number >= 0, got {value!r}")
         self.render_mode = render_mode
-        self.world = world if isinstance(world, World) else load_world(world)
+        self.world = world if isinstance(world, World) else _world_from_mapping(world) if isinstance(world, Mapping) \
+            else load_world(world)
         self._start = None if start is None else self._pose_option(start, "start")
         self._goal_default = None if goal is None else self._goal_option(goal, "goal")
         self.sensor_noise = float(sensor_noise)

@@ -136,8 +136,11 @@ def _block(table: pa.Table, names: list[str], where: str) -> np.ndarray:
 
 
 def replay(config: LearnerConfig, rng: np.random.Generator, steps: pa.Table, trials: pa.Table, *,
-           last_trial: int, where: str) -> Iterator[tuple[int, Controller]]:
+           last_trial: int, where: str, actions: list[float] | None = None) -> Iterator[tuple[int, Controller]]:
     """Feed a run's recorded inputs to a fresh learner; yield ``(trial, learner)`` after each ``end_trial``.
+
+    ``actions``, when given, receives every replayed decision's α in degrees as the learner
+    computed it (float64; the steps file keeps it as float32), in step order.
 
     ``steps`` holds the run's rows of trials 1..``last_trial`` (at least), in file order;
     ``trials`` the run's trial rows. The learner yielded is the live one: use it (snapshot
@@ -194,6 +197,8 @@ def replay(config: LearnerConfig, rng: np.random.Generator, steps: pa.Table, tri
                 raise DatasetError(
                     f"{where}, trial {trial}, step {i - a}: the replayed learner decides {d.action_deg:.4f} deg "
                     f"(module {d.module}), the steps file records {float(action[i]):.4f} deg (module {int(module[i])})")
+            if actions is not None:
+                actions.append(float(d.action_deg))
         learner.end_trial(bool(reached[k]))
         yield trial, learner
 

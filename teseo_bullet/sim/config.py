@@ -212,13 +212,19 @@ class SimConfig:
         sub = {"robot": RobotConfig, "sensing": SensingConfig, "motion": MotionConfig}
         for key, value in data.items():
             if key in sub:
-                allowed = {f.name for f in fields(sub[key])}
-                unknown = sorted(set(value) - allowed)
-                if unknown:
-                    raise ConfigError(f"SimConfig.{key}: unknown key {unknown[0]!r} (known: {', '.join(sorted(allowed))})")
-                parts[key] = sub[key](**value)
+                parts[key] = flat_from_dict(sub[key], value, f"SimConfig.{key}")
             elif key == "floor":
                 parts[key] = value
             else:
                 raise ConfigError(f"SimConfig: unknown key {key!r} (known: robot, sensing, motion, floor)")
         return cls(**parts)
+
+
+def flat_from_dict(cls: type, data: dict[str, Any], where: str) -> Any:
+    """``cls(**data)`` for a configuration dataclass of plain fields; an unknown key raises
+    :class:`ConfigError` naming ``where`` and the known keys."""
+    allowed = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(allowed))})")
+    return cls(**data)
