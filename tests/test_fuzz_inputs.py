@@ -290,6 +290,31 @@ COMMAND_LINES = [
     (["report", "ds", "--robot-radius", "-1"], ["--robot-radius"]),
     (["report", "ds", "--out", "a_file.txt"], ["--out", "not a folder"]),
     (["report", "ds", "--out", "a_file.txt/sub"], ["--out", "is a file"]),
+    # export
+    (["export", "missing", "--to", "minari", "--out", "mx"], ["missing", "no such dataset folder"]),
+    (["export", "empty", "--to", "minari", "--out", "mx"], ["empty", "manifest"]),
+    (["export", "ds", "--to", "csv", "--out", "mx"], ["--to", "invalid choice"]),
+    (["export", "ds", "--out", "mx"], ["--to", "required"]),
+    (["export", "ds", "--to", "minari", "--name", "a b", "--out", "mx"], ["--name", "'a b'"]),
+    (["export", "ds", "--to", "minari", "--name", "x/", "--out", "mx"], ["--name"]),
+    (["export", "ds", "--to", "minari", "--out", "a_file.txt"], ["--out", "not a folder"]),
+    (["export", "ds", "--to", "minari", "--out", "a_file.txt/sub"], ["--out", "is a file"]),
+    # video
+    (["video", "missing", "--run", "0", "--trial", "1", "--out", "v.gif"], ["missing", "no such dataset folder"]),
+    (["video", "ds", "--run", "5", "--trial", "1", "--out", "v.gif"], ["--run 5", "no complete run 5"]),
+    (["video", "ds", "--run", "0", "--trial", "9", "--out", "v.gif"], ["--trial 9", "trials 1..3"]),
+    (["video", "ds", "--run", "0", "--trial", "0", "--out", "v.gif"], ["--trial"]),
+    (["video", "ds", "--run", "-1", "--trial", "1", "--out", "v.gif"], ["--run"]),
+    (["video", "ds", "--trial", "1"], ["--run", "required"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--out", "v.avi"], ["--out", ".mp4 or .gif"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--out", "dir.png"], ["--out", ".mp4 or .gif"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--out", "missing/v.gif"], ["--out", "does not exist"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--view", "side"], ["--view", "invalid choice"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--map", "--view", "top"], ["--view", "--map"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--fps", "0"], ["--fps"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--fps", "1000"], ["--fps"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--size", "big"], ["--size"]),
+    (["video", "ds", "--run", "0", "--trial", "1", "--size", "641x480", "--out", "v.mp4"], ["--size", "even"]),
 ]
 
 

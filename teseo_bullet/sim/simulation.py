@@ -185,10 +185,11 @@ class Simulation:
         self.reset(Pose(x, y, heading), heading)
 
     # ----------------------------------------------------------------------------- state
-    def reset(self, pose: Pose, turret: float) -> None:
+    def reset(self, pose: Pose, turret: float, *, check: bool = True) -> None:
         """Place the robot at ``pose`` (steer = heading) with the turret at ``turret`` rad, at rest; time = 0.
 
-        Raises :class:`WorldError` if the robot would overlap an obstacle there.
+        Raises :class:`WorldError` if the robot would overlap an obstacle there, unless
+        ``check`` is False (replaying recorded poses, which a collision may have left in contact).
         """
         for name, v in (("x", pose.x), ("y", pose.y), ("heading", pose.heading), ("turret", turret)):
             if not math.isfinite(float(v)):
@@ -202,8 +203,10 @@ class Simulation:
         for j in self.robot.wheel_joints:
             e.resetJointState(body, j, 0.0, 0.0)
         self._set_velocity(0.0, 0.0, 1.0, 1.0)
-        e.performCollisionDetection()
         self.time = 0.0
+        if not check:
+            return
+        e.performCollisionDetection()
         depth, name = self.penetration()
         if depth < -PLACEMENT_TOLERANCE:
             raise WorldError(f"{getattr(self.world, 'source', self.world.name)}: robot pose "

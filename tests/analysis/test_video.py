@@ -1,0 +1,50 @@
+"""``teseo-bullet video``: a recorded trial replayed as frames (3-D scene or map), MP4 or GIF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from tests.experiments.conftest import run_cli
+
+iio = pytest.importorskip("imageio.v3")
+
+ROOT = Path(__file__).resolve().parents[2]
+SAMPLE = ROOT / "datasets" / "sample"  # 2 runs x 3 trials of 45 to 78 steps
+
+
+def _steps(dataset: Path, run: int, trial: int) -> int:
+    trials = pq.read_table(dataset / "trials.parquet").to_pandas()
+    return int(trials[(trials["run"] == run) & (trials["trial"] == trial)]["steps"].iloc[0])
+
+
+def _frames(path: Path) -> np.ndarray:
+    return np.stack([f[..., :3] for f in iio.imiter(path)])
+
+
+def _not_blank(frames: np.ndarray) -> None:
+    for f in frames:
+        assert f.std() > 10.0 and len(np.unique(f.reshape(-1, 3), axis=0)) > 8
+
+
+@pytest.mark.parametrize("suffix,extra", [(".gif", ["--view", "top"]), (".mp4", ["--view", "follow"]),
+                                          (".gif", ["--map"])])
+def test_a_short_trial_gives_one_frame_per_pose(tmp_path, suffix, extra):
+    out = tmp_path / f"v{suffix}"
+    assert run_cli("video", str(SAMPLE), "--run", "0", "--trial", "3", "--size", "96x64",
+                   "--fps", "8", "--quiet", "--out", str(out), *extra) == 0
+    frames = _frames(out)
+    assert frames.shape == (_steps(SAMPLE, 0, 3) + 1, 64, 96, 3)  # n steps -> n + 1 poses
+    _not_blank(frames)
+    assert not (frames[0] == frames[-1]).all()  # the robot moved
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no scratch file left
+
+
+def test_the_gif_is_the_same_bytes_twice(tmp_path):
+    for name in ("a.gif", "b.gif"):
+        assert run_cli("video", str(SAMPLE), "--run", "0", "--trial", "3", "--map", "--size", "160x80",
+                       "--quiet", "--out", str(tmp_path / name)) == 0
+    assert (tmp_path / "a.gif").read_bytes() == (tmp_path / "b.gif").read_bytes()
