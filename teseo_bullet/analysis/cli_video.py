@@ -2,8 +2,8 @@
 
 The robot's recorded poses are replayed in a headless PyBullet scene and rendered with
 TinyRenderer (``--view``), or, with ``--map``, drawn on the top-down map with the path
-growing; see :mod:`teseo_bullet.analysis.video` and ``docs/export.md``. Needs the
-``video`` extra (``pip install "teseo-bullet[video]"``).
+growing; see :mod:`teseo_bullet.analysis.video` and ``docs/export.md``. MP4 needs the
+``video`` extra (``pip install "teseo-bullet[video]"``); GIF needs only Pillow.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def main(args: argparse.Namespace) -> int:
 
     from teseo_bullet import checks
     from teseo_bullet.analysis.load import open_dataset
-    from teseo_bullet.analysis.video import SUFFIXES, check_format, import_imageio, render_trial
+    from teseo_bullet.analysis.video import SUFFIXES, check_format, render_trial
     from teseo_bullet.errors import ConfigError
     from teseo_bullet.sim.cli import parse_size
 
@@ -50,7 +50,6 @@ def main(args: argparse.Namespace) -> int:
     default = f"run-{args.run}-trial-{args.trial}{'.gif' if args.map else '.mp4'}"
     out = checks.output_file("--out", args.out if args.out is not None else default, SUFFIXES)
     check_format(out, size)
-    import_imageio()
     ds = open_dataset(args.dataset)
     frames, poses = render_trial(ds, args.run, args.trial, out, view=args.view, use_map=args.map, fps=args.fps,
                                  size=size, progress=not args.quiet)

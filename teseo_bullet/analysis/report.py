@@ -103,11 +103,14 @@ def build_report(
     run: int | None = None,
     robot_radius: float = 0.23,
     dpi: int = DPI,
+    animations: bool = True,
 ) -> Report:
     """Write the report of ``dataset`` into ``out`` (default ``DATASET/report``).
 
     ``run`` is the run whose trajectories and maps are drawn (default: the first complete run);
     ``robot_radius`` (m) is the disc the shortest-path planner clears, for path efficiency.
+    ``animations``: also the map animations (GIF) of that run's first and last trial, when
+    imageio is installed (the ``video`` extra); a note says so when it is not.
     """
     ds = open_dataset(dataset)
     chosen = figures.choose_run(ds, run)
@@ -123,6 +126,8 @@ def build_report(
         sections.append(Section(title, [drawn.caption], _save(drawn.figure, out_dir, name, saved, dpi)))
 
     add("Trajectories (figs 5–6)", "trajectories.png", figures.trajectories(ds, chosen))
+    if animations:
+        sections.extend(_animations(ds, chosen, trials, out_dir, saved, notes))
     add("Learning curves (figs 7–9)", "learning_curves.png", figures.learning_curves(ds, chosen))
     add("Reflex share per trial", "reflex_share.png", figures.reflex_share(ds))
     if not has_probe(ds):
@@ -194,6 +199,39 @@ def build_report(
     return Report(out_dir, md_path, html_path, saved, notes, table)
 
 
+#: the report's trial animations: frame size, rate, and at most this many frames (evenly spread)
+ANIMATION_SIZE = (640, 272)
+ANIMATION_FPS = 6
+ANIMATION_MAX_FRAMES = 90
+
+
+def _animations(ds: Any, run: int, trials: pd.DataFrame, out_dir: Path, saved: dict[str, Path],
+                notes: list[str]) -> list[Section]:
+    """Map animations of ``run``'s first and last trial (``teseo-bullet video --map``), as GIFs."""
+    try:
+        import PIL  # noqa: F401  (the GIF writer; matplotlib brings it)
+    except ImportError:  # pragma: no cover
+        notes.append("Pillow is not installed: the trial animations are left out")
+        return []
+    from teseo_bullet.analysis.video import render_trial
+
+    mine = sorted(int(t) for t in trials.loc[trials["run"] == run, "trial"])
+    out = []
+    for trial in dict.fromkeys([mine[0], mine[-1]]) if mine else []:
+        name = f"trial_{run}_{trial}.gif"
+        frames, poses = render_trial(ds, run, trial, out_dir / name, use_map=True, fps=ANIMATION_FPS,
+                                     size=ANIMATION_SIZE, max_frames=ANIMATION_MAX_FRAMES, progress=False)
+        saved[Path(name).stem] = out_dir / name
+        n = poses.frames - 1
+        every = "" if frames == poses.frames else f" ({frames} of its {poses.frames} poses, evenly spread)"
+        out.append(Section(f"Trial {trial} of run {run}, animated", [
+            f"The robot's recorded path over {n} decisions{every}, at {ANIMATION_FPS} poses a second: "
+            "green points are the network's decisions, blue the reflexes', orange triangles emergency stops "
+            f"and red crosses collisions, where the move ended. {'Reached the goal.' if poses.reached else 'Did not reach the goal.'} "
+            f"The 3-D replay: teseo-bullet video DATASET --run {run} --trial {trial}."], name))
+    return out
+
+
 def _markdown(title: str, intro: str, sections: list[Section], notes: list[str]) -> str:
     lines = [f"# {title}", "", intro, ""]
     for s in sections:
@@ -225,7 +263,8 @@ def _html(title: str, intro: str, sections: list[Section], notes: list[str], out
         parts += [f"<p>{html.escape(p)}</p>" for p in s.text]
         if s.figure:
             data = base64.b64encode((out_dir / s.figure).read_bytes()).decode("ascii")
-            parts.append(f'<img alt="{html.escape(s.title)}" src="data:image/png;base64,{data}">')
+            mime = "image/gif" if s.figure.endswith(".gif") else "image/png"
+            parts.append(f'<img alt="{html.escape(s.title)}" src="data:{mime};base64,{data}">')
         if s.table is not None:
             parts.append(_html_table(s.table))
     if notes:

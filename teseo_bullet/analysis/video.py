@@ -10,9 +10,9 @@ The map mode draws the world with :func:`~teseo_bullet.plotting.draw_world` and 
 path over it: each decision's point coloured by who took it (the network or the reflexes,
 the steps' ``source``), emergency stops and collisions marked where the move ended.
 
-Frames are written by imageio (``video`` extra): MP4 through its ffmpeg plugin (H.264,
-yuv420p) or GIF through Pillow, chosen by the file suffix, into a scratch file renamed into
-place when complete.
+Frames are written, by the file suffix, as MP4 through imageio and its ffmpeg plugin (the
+``video`` extra; H.264, yuv420p) or as GIF through Pillow (which matplotlib brings), into a
+scratch file renamed into place when complete.
 """
 
 from __future__ import annotations
@@ -148,6 +148,13 @@ def map_frames(ds: Any, poses: TrialPoses, size: tuple[int, int], indices: list[
 
     ax.set_title(title(len(poses.x) - 1), fontsize=8)  # room for the longest title
     fig.tight_layout(pad=0.5)  # laid out once: redoing it for every frame would be most of the time
+    # Blitting: the world is drawn once into a background; each frame restores it and draws
+    # only what moves (an "animated" artist is left out of canvas.draw).
+    moving = [path, *marks.values(), body, nose, ax.title]
+    for artist in moving:
+        artist.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
     for k in indices:
         done = np.arange(min(k, n))  # the decisions taken before frame k
         path.set_data(poses.x[:k + 1], poses.y[:k + 1])
@@ -159,7 +166,9 @@ def map_frames(ds: Any, poses: TrialPoses, size: tuple[int, int], indices: list[
         body.center = (x, y)
         nose.set_data([x, x + ROBOT_RADIUS * math.cos(h)], [y, y + ROBOT_RADIUS * math.sin(h)])
         ax.set_title(title(k), fontsize=8)
-        canvas.draw()
+        canvas.restore_region(background)
+        for artist in moving:
+            ax.draw_artist(artist)
         rgba = np.asarray(canvas.buffer_rgba())
         yield rgba[:, :, :3].copy()
 
@@ -181,6 +190,7 @@ def check_format(out: Path, size: tuple[int, int]) -> str:
     if kind == ".mp4":
         if size[0] % 2 or size[1] % 2:
             raise ConfigError(f"--size {size[0]}x{size[1]}: an MP4 (H.264, yuv420p) needs an even width and height")
+        import_imageio()
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
@@ -188,12 +198,27 @@ def check_format(out: Path, size: tuple[int, int]) -> str:
     return kind
 
 
+def write_gif(path: Path, frames: list[np.ndarray], fps: int) -> None:
+    """An endlessly looping GIF through Pillow, every frame mapped to one palette.
+
+    The palette (up to 255 colours, no dithering) comes from the last frame, which holds the
+    whole path and every mark; one shared palette keeps the file small and the frames steady,
+    and quantizing to it is several times faster than an adaptive palette per frame.
+    """
+    from PIL import Image
+
+    if not frames:
+        raise ConfigError(f"{path}: no frames to write")
+    ref = Image.fromarray(frames[-1]).quantize(colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    images = [Image.fromarray(f).quantize(palette=ref, dither=Image.Dither.NONE) for f in frames]
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
+                   loop=0, optimize=False, disposal=1)
+
+
 def write_video(out: Path, frames: Iterator[np.ndarray], fps: int, total: int, *, progress: bool = True) -> int:
     """Write ``frames`` to ``out`` (MP4 or GIF by suffix) through a scratch file; returns the frame count."""
-    import imageio.v2 as iio2
     from tqdm import tqdm
 
-    iio = import_imageio()
     kind = out.suffix.lower()
     fd, tmp_name = tempfile.mkstemp(prefix=f".{out.stem}-", suffix=kind, dir=out.parent)
     os.close(fd)
@@ -202,6 +227,8 @@ def write_video(out: Path, frames: Iterator[np.ndarray], fps: int, total: int, *
     try:
         bar = tqdm(frames, total=total, unit="frame", disable=not progress, dynamic_ncols=True, leave=False)
         if kind == ".mp4":
+            import imageio.v2 as iio2
+
             # macro_block_size 2: keep the size asked for (even), no resizing; no threads: same bytes each run
             writer = iio2.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", quality=7,
                                      macro_block_size=2, ffmpeg_log_level="error",
@@ -213,12 +240,15 @@ def write_video(out: Path, frames: Iterator[np.ndarray], fps: int, total: int, *
             finally:
                 writer.close()
         else:
-            images = []
+            frames_list = []
             for frame in bar:
-                images.append(frame)
+                frames_list.append(frame)
                 count += 1
-            iio.imwrite(tmp, np.stack(images), extension=".gif", plugin="pillow", duration=1000.0 / fps, loop=0)
+            write_gif(tmp, frames_list, fps)
         bar.close()
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's file is private; the video is an ordinary file
         os.replace(tmp, out)
     finally:
         tmp.unlink(missing_ok=True)
@@ -229,7 +259,6 @@ def render_trial(ds: Any, run: int, trial: int, out: Path, *, view: str | None =
                  fps: int = 4, size: tuple[int, int] = (640, 480), max_frames: int | None = None,
                  progress: bool = True) -> tuple[int, TrialPoses]:
     """Replay ``trial`` of ``run`` into ``out``; returns (frames written, poses)."""
-    import_imageio()
     check_format(out, size)
     poses = trial_poses(ds, run, trial)
     indices = frame_indices(poses.frames, max_frames)

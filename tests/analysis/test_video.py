@@ -48,3 +48,16 @@ def test_the_gif_is_the_same_bytes_twice(tmp_path):
         assert run_cli("video", str(SAMPLE), "--run", "0", "--trial", "3", "--map", "--size", "160x80",
                        "--quiet", "--out", str(tmp_path / name)) == 0
     assert (tmp_path / "a.gif").read_bytes() == (tmp_path / "b.gif").read_bytes()
+
+
+def test_the_report_embeds_small_animations_of_the_first_and_last_trial(tmp_path):
+    from teseo_bullet.analysis.report import build_report
+
+    report = build_report(SAMPLE, tmp_path / "r", dpi=40)
+    gifs = sorted((tmp_path / "r").glob("*.gif"))
+    assert [g.name for g in gifs] == ["trial_0_1.gif", "trial_0_3.gif"]
+    for g in gifs:
+        assert g.stat().st_size <= 2 * 1024 * 1024
+        assert len(_frames(g)) > 10
+        assert f"]({g.name})" in report.markdown.read_text()
+    assert report.html.read_text().count("data:image/gif;base64,") == 2
