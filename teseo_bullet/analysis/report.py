@@ -44,6 +44,7 @@ class Report:
     figures: dict[str, Path]
     notes: list[str]
     table1: pd.DataFrame
+    animations: dict[str, Path] = field(default_factory=dict)  # the GIFs, by name (figures: the PNGs)
 
 
 def _fmt(value: float, digits: int = 2) -> str:
@@ -126,8 +127,9 @@ def build_report(
         sections.append(Section(title, [drawn.caption], _save(drawn.figure, out_dir, name, saved, dpi)))
 
     add("Trajectories (figs 5–6)", "trajectories.png", figures.trajectories(ds, chosen))
+    animated: dict[str, Path] = {}
     if animations:
-        sections.extend(_animations(ds, chosen, trials, out_dir, saved, notes))
+        sections.extend(_animations(ds, chosen, trials, out_dir, animated, notes))
     add("Learning curves (figs 7–9)", "learning_curves.png", figures.learning_curves(ds, chosen))
     add("Reflex share per trial", "reflex_share.png", figures.reflex_share(ds))
     if not has_probe(ds):
@@ -196,7 +198,7 @@ def build_report(
     md_path.write_text(_markdown(title, intro, sections, notes), encoding="utf-8")
     html_path.write_text(_html(title, intro, sections, notes, out_dir), encoding="utf-8")
     table.to_csv(out_dir / "table1.csv", index=False)
-    return Report(out_dir, md_path, html_path, saved, notes, table)
+    return Report(out_dir, md_path, html_path, saved, notes, table, animated)
 
 
 #: the report's trial animations: frame size, rate, and at most this many frames (evenly spread)
