@@ -102,6 +102,12 @@ class ReflexConfig:
             at least ``loop_min_steps`` decisions earlier (ours: 0.2 m); it then leaves at the
             point of that loop nearest the goal, as Bug1 does (ours).
         loop_min_steps: see ``loop_radius_m`` (ours: 12).
+        loop_course_deg: *same-course loop* (ours): a return counts as a loop only when the
+            robot's course (its last move, in the dead-reckoned frame) differs by less than this
+            from its course when it held the earlier position (ours: 90°). Going round a closed
+            boundary passes the same place the same way; turning back at the end of a dead-end
+            strip and retracing it passes the same places the opposite way, which is no loop
+            (180 counts any return, the rule before 2026-12-18).
         edge_near_m: the corner shield's reach (ours: 0.6 m, the IR range; 0 turns it off).
             Where a beam sees an obstacle nearer than this and a neighbouring beam sees
             nothing, or something at least ``edge_gap_m`` farther, the obstacle's edge lies
@@ -135,6 +141,7 @@ class ReflexConfig:
     leave_margin_m: float = 0.05
     loop_radius_m: float = 0.2
     loop_min_steps: int = 12
+    loop_course_deg: float = 90.0
     edge_near_m: float = 0.6
     edge_gap_m: float = 0.15
     edge_fraction: float = 0.5
@@ -154,6 +161,8 @@ class ReflexConfig:
         for name in ("robot_radius_m", "step_m"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"ReflexConfig.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.loop_course_deg > 180:
+            raise ConfigError(f"ReflexConfig.loop_course_deg must be <= 180, got {self.loop_course_deg!r}")
         if self.sweep_start_deg > 180:
             raise ConfigError(f"ReflexConfig.sweep_start_deg must be <= 180, got {self.sweep_start_deg!r}")
         if not 0 < self.edge_fraction <= 1:
@@ -179,6 +188,9 @@ class BoundaryMemory:
         steps: decisions since tracking began.
         looped: the boundary has been gone round once; leave at its point nearest the goal.
         path: dead-reckoned positions (goal frame, m) held while tracking, for loop detection.
+        courses: the course (rad, same frame; nan when unknown) of the move that arrived at
+            each position of ``path``.
+        leave_point: once ``looped``, the loop's position nearest the goal (same frame).
     """
 
     tracking: bool = False
@@ -187,6 +199,8 @@ class BoundaryMemory:
     steps: int = 0
     looped: bool = False
     path: list[tuple[float, float]] = field(default_factory=list)
+    courses: list[float] = field(default_factory=list)
+    leave_point: tuple[float, float] | None = None
 
 
 def _hits(ir_m: np.ndarray, sonar_m: np.ndarray, sit: SituationConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -392,10 +406,21 @@ class Reflexes:
             free[blocked] = roomy[blocked] = False
             room[k] = min(room[k], cfg.robot_radius_m)
 
+        course = math.nan if heading is None else self._bearing + math.pi + math.radians(heading)
         if mem.tracking:
             if not mem.looped:
-                earlier = np.asarray(mem.path[: max(0, len(mem.path) - cfg.loop_min_steps)]).reshape(-1, 2)
-                back = np.flatnonzero(np.hypot(earlier[:, 0] - here[0], earlier[:, 1] - here[1]) < cfg.loop_radius_m)
+                n_earlier = max(0, len(mem.path) - cfg.loop_min_steps)
+                earlier = np.asarray(mem.path[:n_earlier]).reshape(-1, 2)
+                near = np.hypot(earlier[:, 0] - here[0], earlier[:, 1] - here[1]) < cfg.loop_radius_m
+                if cfg.loop_course_deg < 180.0:
+                    # Same-course loop (ours): only a return on the course held there before
+                    # closes a loop; a dead-end strip retraced backwards does not.
+                    held = np.full(n_earlier, np.nan)  # a hand-built memory may lack courses
+                    known = np.asarray(mem.courses[:n_earlier], dtype=float)
+                    held[: len(known)] = known
+                    turn = np.abs(wrap_deg(np.degrees(course - held)))
+                    near &= turn < cfg.loop_course_deg  # nan (course unknown) never matches
+                back = np.flatnonzero(near)
                 if back.size:
                     # Gone round a closed boundary without getting closer than the hit point:
                     # leave where this boundary comes nearest the goal (Bug1). The loop is the
@@ -404,19 +429,28 @@ class Reflexes:
                     # before the learner carried the robot away, are not on this boundary.)
                     mem.looped = True
                     loop = np.asarray(mem.path[int(back[0]):] + [here])
-                    mem.start_distance_m = float(np.hypot(loop[:, 0], loop[:, 1]).min()) + 2.0 * cfg.leave_margin_m
+                    dist = np.hypot(loop[:, 0], loop[:, 1])
+                    mem.start_distance_m = float(dist.min()) + 2.0 * cfg.leave_margin_m
+                    mem.leave_point = (float(loop[int(np.argmin(dist)), 0]), float(loop[int(np.argmin(dist)), 1]))
             mem.path.append(here)
+            mem.courses.append(course)
         # Bug leave rule: closer to the goal than at the hit point, and the goal direction free.
         # Closer but blocked is a new hit point (ours): tracking restarts there, choosing its
         # side afresh; hit distances still fall strictly, so this cannot cycle.
-        if mem.tracking and d < mem.start_distance_m - cfg.leave_margin_m:
+        # Leave point (ours): after a loop, being back within loop_radius_m of the loop's point
+        # nearest the goal counts as closer too. Positions come a step (0.25 m) apart, so a
+        # later lap may pass that point without sampling a goal distance as small as the lap
+        # that found it.
+        at_leave_point = mem.looped and mem.leave_point is not None and \
+            math.dist(mem.leave_point, here) < cfg.loop_radius_m
+        if mem.tracking and (d < mem.start_distance_m - cfg.leave_margin_m or at_leave_point):
             mem.tracking = False
         chosen: int | None
         if not mem.tracking and not free[0]:
             # The hit point: avoid collision takes the free direction nearest the goal, and
             # that choice fixes, once, the side boundary tracking will keep the obstacle on.
             self.memory = mem = BoundaryMemory(tracking=True, side=self._choose_side(free, x),
-                                               start_distance_m=d, steps=1, path=[here])
+                                               start_distance_m=d, steps=1, path=[here], courses=[course])
             chosen = first_free(closest_order(0, -mem.side), free, roomy, slack=2)
             behaviour = AVOID_COLLISION
             if chosen is not None and chosen != N_DIRECTIONS // 2:

@@ -104,6 +104,107 @@ center = [2.5, 2.575]
 size = [0.1, 0.65]
 """ + WALLS
 
+# A 4.5 x 4.55 m office (after gen:44): a U pocket on the straight line to the goal, faces the
+# start; shelves make a 0.83 m dead-end strip along the north wall; the goal is in a second room
+# through a door in the south wall. Tracking from the pocket runs into the strip, turns back
+# at its end and retraces it. Counted as a loop (any return), that sent the robot back to the
+# pocket from 7.7 m instead of on round the boundary, and it went strip - pocket - strip for
+# 300 steps (gen:44, start 0); the same-course loop does not count it.
+STRIP_ROOM = """
+name = "strip-room"
+bounds = [-0.1, -4.7, 6.3, 4.7]
+
+[start]
+x = 3.15
+y = 2.55
+heading_deg = 180.0
+
+[goal]
+x = 4.55
+y = -3.5
+
+[regions]
+office = [0.0, 0.0, 4.5, 4.55]
+
+[[obstacle]]
+name = "wall_n"
+kind = "wall"
+center = [2.25, 4.6]
+size = [4.7, 0.1]
+
+[[obstacle]]
+name = "wall_e"         # solid east of the office
+kind = "wall"
+center = [5.4, 2.3]
+size = [1.8, 4.6]
+
+[[obstacle]]
+name = "room2_wall_e"
+kind = "wall"
+center = [6.2, -2.35]
+size = [0.1, 4.6]
+
+[[obstacle]]
+name = "wall_w"
+kind = "wall"
+center = [-0.05, 2.275]
+size = [0.1, 4.55]
+
+[[obstacle]]
+name = "door_wall_e"
+kind = "wall"
+center = [3.55, -0.05]
+size = [1.9, 0.1]
+
+[[obstacle]]
+name = "door_wall_w"
+kind = "wall"
+center = [0.8, -0.05]
+size = [1.6, 0.1]
+
+[[obstacle]]
+name = "room2_wall_s"
+kind = "wall"
+center = [3.5, -4.65]
+size = [5.4, 0.1]
+
+[[obstacle]]
+name = "room2_solid_w"
+kind = "wall"
+center = [0.4, -2.4]
+size = [1.0, 4.6]
+
+[[obstacle]]
+name = "pocket_back"
+kind = "furniture"
+center = [3.73, 0.29]
+size = [1.55, 0.58]
+
+[[obstacle]]
+name = "pocket_arm_w"
+kind = "furniture"
+center = [3.11, 1.04]
+size = [0.3, 0.92]
+
+[[obstacle]]
+name = "pocket_arm_e"
+kind = "furniture"
+center = [4.35, 1.04]
+size = [0.3, 0.92]
+
+[[obstacle]]
+name = "shelves_w"
+kind = "furniture"
+center = [0.59, 3.47]
+size = [0.34, 2.15]
+
+[[obstacle]]
+name = "shelves_n"     # with the north wall, a 0.83 m dead-end strip
+kind = "furniture"
+center = [2.18, 3.55]
+size = [1.56, 0.34]
+"""
+
 LITERAL = OfficeEnvConfig(sim=SimConfig(motion=MotionConfig(approach_tolerance=None)),
                           reflexes=ReflexConfig(felt_memory_steps=0))
 
@@ -133,4 +234,11 @@ def test_with_the_literal_rules_the_robot_wedges_itself_beside_the_stool() -> No
 def test_a_gap_the_emergency_routine_refuses_is_left_for_the_opening(seed: int) -> None:
     rec = trial(NARROW_GAP, "narrow-gap", seed=seed)
     assert rec["reached"] and rec["steps"] <= 60
+    assert rec["longest_emergency_run"] <= 2 and rec["collisions"] == 0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_a_dead_end_strip_retraced_is_no_loop_and_the_robot_goes_on_round(seed: int) -> None:
+    rec = trial(STRIP_ROOM, "strip-room", seed=seed)
+    assert rec["reached"] and rec["steps"] <= 130  # 38-109 steps measured over seeds 0-5
     assert rec["longest_emergency_run"] <= 2 and rec["collisions"] == 0

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from teseo_bullet.errors import ConfigError
 from teseo_bullet.task.reflexes import (
     AVOID_COLLISION,
     DIRECTIONS_DEG,
@@ -170,13 +171,50 @@ def test_going_round_an_island_leaves_at_its_nearest_point():
     # away) plus twice the leave margin, 4.2 + 0.1. The point 3 m from the goal, held before
     # the loop (where the learner, say, had taken the robot), is not on it and does not count,
     # though it is the nearest of the whole tracking.
+    # The robot arrives moving at the goal (course π in the goal-centred frame, the robot on
+    # the +x axis); it held (4.75, 0) on the same course (same-course loop).
     r = Reflexes()
     r.propose(vector(), 5.0)
-    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0,
-                              path=[(3.0, 0.0), (4.75, 0.0)] + [(0.0, 4.2)] + [(9.0, 9.0)] * 11)
+    path = [(3.0, 0.0), (4.75, 0.0)] + [(0.0, 4.2)] + [(9.0, 9.0)] * 11
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, path=path,
+                              courses=[math.pi] * len(path))
     r.propose(vector(ir={12: 0.3}), 4.75)
     assert r.memory.looped and r.memory.tracking
     assert r.memory.start_distance_m == pytest.approx(4.3)
+    assert r.memory.leave_point == pytest.approx((0.0, 4.2))
+
+
+@pytest.mark.parametrize("course_deg, looped", [(90.0, False), (180.0, True)])
+def test_a_strip_retraced_backwards_is_no_loop(course_deg, looped):
+    # The same return to (4.75, 0), but the robot held it moving away from the goal (course 0,
+    # +x): it turned back at the end of a dead-end strip and retraces it. Same-course loop
+    # (loop_course_deg 90°): no loop; with 180° (any return, the earlier rule) a loop.
+    r = Reflexes(ReflexConfig(loop_course_deg=course_deg))
+    r.propose(vector(), 5.0)
+    path = [(3.0, 0.0), (4.75, 0.0)] + [(0.0, 4.2)] + [(9.0, 9.0)] * 11
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, path=path,
+                              courses=[0.0] * len(path))
+    r.propose(vector(ir={12: 0.3}), 4.75)
+    assert r.memory.looped is looped and r.memory.tracking
+
+
+def test_loop_course_deg_is_validated():
+    with pytest.raises(ConfigError, match="loop_course_deg"):
+        ReflexConfig(loop_course_deg=181.0)
+
+
+@pytest.mark.parametrize("leave_point, leaves", [((4.6, 0.1), True), ((4.4, 0.0), False)])
+def test_after_a_loop_the_leave_point_counts_as_closer(leave_point, leaves):
+    # Looped, with a leave distance of 4.3 m that this lap's sampled distance (4.75 m) misses;
+    # back within loop_radius_m (0.2 m) of the loop's nearest point, the goal lane free, the
+    # robot leaves the boundary (leave point); 0.35 m from it, it keeps tracking.
+    r = Reflexes()
+    r.propose(vector(), 5.0)
+    r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=4.3, looped=True,
+                              path=[(9.0, 9.0)], leave_point=leave_point)
+    p = r.propose(vector(ir={12: 0.3}), 4.75)
+    assert r.memory.tracking is not leaves
+    assert p.behaviour == (MOVE_TO_GOAL if leaves else TRACK_BOUNDARY)
 
 
 def test_heading_estimate_follows_the_goal_bearing():
