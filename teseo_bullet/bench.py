@@ -1,4 +1,4 @@
-"""``teseo-bullet bench sim|learner|reflexes``: speed figures quoted in the README (never asserted by tests)."""
+"""``teseo-bullet bench sim|learner|reflexes|learning``: figures quoted in the README (never asserted by tests)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ _TARGETS = {
     "sim": "teseo_bullet.sim.bench",
     "learner": "teseo_bullet.learner.bench",
     "reflexes": "teseo_bullet.envs.bench",
+    "learning": "teseo_bullet.experiments.bench_learning",
 }
 
 

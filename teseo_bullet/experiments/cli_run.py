@@ -16,6 +16,31 @@ from teseo_bullet.errors import ConfigError
 DEFAULT_OUT = Path("datasets")
 
 
+def add_override_options(parser: argparse.ArgumentParser) -> None:
+    """``--learner-set`` and ``--env-set`` (shared with ``bench learning``)."""
+    parser.add_argument("--learner-set", action="append", default=None, metavar="KEY=VALUE",
+                        help="override one field of the learner preset, e.g. k_z=-1 or growth_overlap=centre "
+                             "(repeatable; fields in docs/learner.md)")
+    parser.add_argument("--env-set", action="append", default=None, metavar="PATH=VALUE",
+                        help="override one field of the environment's config, e.g. reinforcement.clearance_m=0.2 "
+                             "(repeatable; docs/env.md)")
+
+
+def configured(args: argparse.Namespace) -> tuple:
+    """(env config, learner config) from --learner, --learner-set and --env-set (checked; creates nothing)."""
+    from teseo_bullet.envs.office import OfficeEnvConfig
+    from teseo_bullet.experiments.overrides import apply
+    from teseo_bullet.learner import learner_preset
+
+    try:
+        learner = learner_preset(args.learner)
+    except ConfigError as exc:
+        raise ConfigError(f"--learner: {exc}") from None
+    learner = apply(learner, args.learner_set, "--learner-set")
+    env = apply(OfficeEnvConfig(), args.env_set, "--env-set")
+    return env, learner
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("experiment", nargs="?", default="paper",
                         help="paper (default), obstacle or goal-change")
@@ -32,6 +57,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--learner", default="paper",
                         help="learner settings: paper (default: the chapter's constants) or ours "
                              "(tuned for this simulation; docs/learner.md)")
+    add_override_options(parser)
     parser.add_argument("--out", type=Path, default=None,
                         help="dataset folder, existing or creatable (default: datasets/EXPERIMENT)")
     parser.add_argument("--snapshots", default="replay",
@@ -57,7 +83,6 @@ def build(args: argparse.Namespace):
     from teseo_bullet.experiments.backends import BACKENDS
     from teseo_bullet.experiments.config import DEFAULT_RUNS, TeseoConfig, experiment_config
     from teseo_bullet.experiments.snapshots import SNAPSHOT_MODES
-    from teseo_bullet.learner import learner_preset
 
     if args.snapshots not in SNAPSHOT_MODES:
         raise ConfigError(f"--snapshots must be one of {', '.join(SNAPSHOT_MODES)}, got {args.snapshots!r}")
@@ -74,10 +99,7 @@ def build(args: argparse.Namespace):
         checks.integer("--max-steps", args.max_steps, 1, MAX_STEPS)
     if args.ray_address is not None and args.backend != "ray":
         raise ConfigError("--ray-address needs --backend ray")
-    try:
-        learner = learner_preset(args.learner)
-    except ConfigError as exc:
-        raise ConfigError(f"--learner: {exc}") from None
+    env, learner = configured(args)
     exp = experiment_config(
         args.experiment,
         runs=DEFAULT_RUNS if args.runs is None else args.runs,
@@ -87,7 +109,7 @@ def build(args: argparse.Namespace):
         max_steps=MAX_EPISODE_STEPS if args.max_steps is None else args.max_steps,
     )
     out = args.out if args.out is not None else DEFAULT_OUT / args.experiment
-    return TeseoConfig(experiment=exp, learner=learner), out
+    return TeseoConfig(experiment=exp, env=env, learner=learner), out
 
 
 def main(args: argparse.Namespace) -> int:
