@@ -44,11 +44,19 @@ class TrialResult:
     shortest_m: float
     ratio: float  # steps × step length / shortest path (inf when not reached)
     collisions: int  # steps with a bumper pressed
-    low_collisions: int  # of which the nearest obstacle is lower than the range sensors (felt only by the bumpers)
+    low_collisions: int  # of which every obstacle touched is lower than the range sensors (felt only by the bumpers)
     emergencies: int
     longest_emergency_run: int
     reflex_s: float  # wall time inside Reflexes.propose
     engine_s: float  # wall time inside PyBullet calls
+
+
+def nearest_obstacle_index(world: Any, x: float, y: float) -> int:
+    """Index of the obstacle whose surface is nearest to the point (x, y) (a contact point on it)."""
+    import numpy as np
+
+    p = np.array([[x, y]])
+    return int(np.argmin([abs(float(ob.signed_distance(p)[0])) for ob in world.obstacles]))
 
 
 def run_case(case: TrialCase) -> TrialResult:
@@ -56,7 +64,6 @@ def run_case(case: TrialCase) -> TrialResult:
     from teseo_bullet.envs.cli import run_trial
     from teseo_bullet.envs.office import OfficeEnv
     from teseo_bullet.planning import shortest_path
-    from teseo_bullet.sim.scene import nearest_obstacle
     from teseo_bullet.sim.simulation import EngineTimer
 
     env = OfficeEnv(world=case.world)
@@ -76,12 +83,30 @@ def run_case(case: TrialCase) -> TrialResult:
     reflexes.propose = timed_propose  # type: ignore[method-assign]
     geometry = env._sim.robot.geometry
     sensor_z = min(geometry.ir.z, geometry.sonar.z)
+    touched: set[str] = set()  # obstacles touched since the last step
+    sim = env._sim
+    bumpers = sim._bumpers
+    tolerance = sim.config.sensing.bumper_contact_tolerance
+
+    def recorded_bumpers(x: float, y: float) -> int:
+        # What a pressed bumper touched: the obstacle nearest to each contact's point on the
+        # obstacle (positionOnB), not the one nearest to the robot after the move, which the
+        # emergency routine's retraction may have carried 0.25 m back towards a wall.
+        mask = bumpers(x, y)
+        if mask:
+            for c in sim._engine.getContactPoints(bodyA=sim.robot.body, linkIndexA=sim._base) or ():
+                if c[8] <= tolerance:
+                    touched.add(env.world.obstacles[nearest_obstacle_index(env.world, c[6][0], c[6][1])].name)
+        return mask
+
+    sim._bumpers = recorded_bumpers  # type: ignore[method-assign]
     heights = {ob.name: ob.height for ob in env.world.obstacles}
     low = [0]
 
     def on_step(info: dict[str, Any]) -> None:
-        if info["collision"] and heights.get(nearest_obstacle(env.world, info["x"], info["y"]), math.inf) < sensor_z:
+        if info["collision"] and touched and all(heights[n] < sensor_z for n in touched):
             low[0] += 1
+        touched.clear()
 
     try:
         rec = run_trial(env, seed=case.start, max_steps=MAX_STEPS, random_start=case.start > 0, on_step=on_step)
