@@ -23,7 +23,8 @@ free of traps (the leave rule of Lumelsky and Stepanov's Bug algorithms):
 Last, a *corner shield* (ours) checks the chosen direction: where one beam sees an obstacle
 near and its neighbour sees nothing, the obstacle's edge lies unseen between them, and a
 direction whose lane holds such an inferred edge point is turned to the nearest one that
-does not (:func:`edge_points`).
+does not (:func:`edge_points`). After three stopped moves in a row, avoid collision *backs out*
+the way the robot came, or takes a direction not yet refused in that run.
 
 A direction's *lane* is the rectangle the disc sweeps in one step along it, lengthened by a
 front margin (so the emergency routine stays quiet after the move) and widened by a side
@@ -128,6 +129,13 @@ class ReflexConfig:
             move's direction, m (ours: 0.15 m, the emergency routine's safety distance).
         felt_contact_range_m: a pressed bumper arc's point lies this far beyond the base in
             the arc's direction, m (ours: 0.02 m).
+        back_out_after: *back out* (ours): after this many stopped moves in a row, take the
+            direction opposite the last move that was not stopped (the way in); if that is
+            stopped too, the direction nearest the heading whose lane without margins holds no
+            sensed or felt point and in which no move of the run was stopped (ours: 3; 0 turns
+            it off). Wedged in a gap the emergency routine refuses, felt contact points leave
+            no lane free, and the most-room choice returned to refused moves 24 times in a row
+            (``gen:68``, start 3).
     """
 
     robot_radius_m: float = 0.23
@@ -148,6 +156,7 @@ class ReflexConfig:
     felt_memory_steps: int = 30
     felt_stop_range_m: float = 0.15
     felt_contact_range_m: float = 0.02
+    back_out_after: int = 3
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
@@ -156,8 +165,10 @@ class ReflexConfig:
                 raise ConfigError(f"ReflexConfig.{name} must be a finite number >= 0, got {value!r}")
         if not isinstance(self.loop_min_steps, int) or self.loop_min_steps < 2:
             raise ConfigError(f"ReflexConfig.loop_min_steps must be an integer >= 2, got {self.loop_min_steps!r}")
-        if not isinstance(self.felt_memory_steps, int) or isinstance(self.felt_memory_steps, bool):
-            raise ConfigError(f"ReflexConfig.felt_memory_steps must be an integer >= 0, got {self.felt_memory_steps!r}")
+        for name in ("felt_memory_steps", "back_out_after"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise ConfigError(f"ReflexConfig.{name} must be an integer >= 0, got {value!r}")
         for name in ("robot_radius_m", "step_m"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"ReflexConfig.{name} must be > 0, got {getattr(self, name)!r}")
@@ -345,6 +356,10 @@ class Reflexes:
         self._last_goal_distance_m: float | None = None
         self._stopped = False
         self._moved_m: float | None = None
+        self._refusals = 0  # consecutive stopped moves
+        self._way_in: float | None = None  # course (goal-centred frame, rad) of the last move not stopped
+        self._backing_out = False
+        self._refused: list[float] = []  # courses (goal-centred frame, rad) of the stopped moves of this run
         self._contacts_deg: tuple[float, ...] = ()
         self._bearing = 0.0  # dead-reckoned bearing of the robot seen from the goal, rad, arbitrary origin
         self._decisions = 0
@@ -407,6 +422,15 @@ class Reflexes:
             room[k] = min(room[k], cfg.robot_radius_m)
 
         course = math.nan if heading is None else self._bearing + math.pi + math.radians(heading)
+        if heading is not None:
+            if self._stopped:
+                self._refusals += 1
+                self._refused.append(course)
+            else:
+                self._refusals = 0
+                self._refused = []
+                self._backing_out = False
+                self._way_in = course
         if mem.tracking:
             if not mem.looped:
                 n_earlier = max(0, len(mem.path) - cfg.loop_min_steps)
@@ -481,11 +505,42 @@ class Reflexes:
         shielded = self._shield(chosen, points, geometry, ir_m, sonar_m, free)
         if shielded != chosen:
             chosen, behaviour = shielded, AVOID_COLLISION
+        back = self._back_out(points, geometry, heading)
+        if back is not None:
+            chosen, behaviour = back, AVOID_COLLISION
         action = float(DIRECTIONS_DEG[chosen])
         self._last_action_deg = action
         self._last_goal_distance_m = d
         self._stopped = False
         return ReflexProposal(action_deg=action, behaviour=behaviour)
+
+    def _back_out(self, points: np.ndarray, geometry: tuple[np.ndarray, np.ndarray] | None,
+                  heading: float | None) -> int | None:
+        """Back out (``ReflexConfig.back_out_after``, ours), or None when it does not apply.
+
+        After that many stopped moves in a row: the direction opposite the last move that was
+        not stopped (the way in, swept a moment ago), once per run of stops. When that is
+        stopped too (or there is no way in): the direction nearest the heading whose lane
+        *without margins* holds no sensed or felt point and in which no move of this run was
+        stopped; felt contact points (0.25 m from the centre) block every lane within 90° of
+        them with the margins, so, pressed between a low crate and a wall, nothing is free and
+        the most-room choice keeps returning to directions the emergency routine refuses.
+        """
+        n = self.config.back_out_after
+        if n <= 0 or self._refusals < n:
+            return None
+        toward_goal = self._bearing + math.pi
+        if not self._backing_out and self._way_in is not None:
+            self._backing_out = True
+            return direction_index(math.degrees(self._way_in + math.pi - toward_goal))
+        clear, _ = free_directions(points, self._tight, geometry=geometry)
+        for c in self._refused:
+            if math.isfinite(c):
+                clear[direction_index(math.degrees(c - toward_goal))] = False
+        if not clear.any():
+            return None
+        wanted = 0 if heading is None else direction_index(heading)
+        return next(k for k in closest_order(wanted, -self.memory.side) if clear[k])
 
     def _shield(self, chosen: int, points: np.ndarray, geometry: tuple[np.ndarray, np.ndarray] | None,
                 ir_m: np.ndarray, sonar_m: np.ndarray, free: np.ndarray) -> int:

@@ -205,8 +205,40 @@ center = [2.18, 3.55]
 size = [1.56, 0.34]
 """
 
+# A crate lower than the sensors 0.7 m from the north wall (after gen:68, start 3): the robot
+# starts in the gap, 0.09 m above the crate and 0.15 m from the wall, the goal to the
+# south-west, beyond the crate's west end. The gap is narrower than the robot plus twice the safety distance, the
+# crate is felt only by the bumpers, and its felt contact points block every lane within 90°,
+# so nothing is free: without the back-out rule the most-room choice returned, 30-32 times
+# in a row, to moves the emergency routine refuses.
+WEDGE = """
+name = "wedge"
+bounds = [-0.1, -0.1, 5.1, 4.1]
+
+[start]
+x = 2.3
+y = 3.62
+heading_deg = 0.0
+
+[goal]
+x = 0.5
+y = 1.0
+
+[regions]
+office = [0.0, 0.0, 5.0, 4.0]
+
+[[obstacle]]
+name = "crate"       # 0.45 m tall: below the sensors; its top face 0.7 m from the north wall
+kind = "box"
+center = [2.5, 2.95]
+size = [0.7, 0.7]
+height = 0.45
+""" + WALLS
+
+# The chapter's literal emergency rule, no felt obstacles and no back out (which alone gets the
+# robot out of the stool's gap too: 77 steps, longest emergency run 3, seed 0).
 LITERAL = OfficeEnvConfig(sim=SimConfig(motion=MotionConfig(approach_tolerance=None)),
-                          reflexes=ReflexConfig(felt_memory_steps=0))
+                          reflexes=ReflexConfig(felt_memory_steps=0, back_out_after=0))
 
 
 def trial(text: str, name: str, config: OfficeEnvConfig = OfficeEnvConfig(), seed: int = 0, max_steps: int = 300):
@@ -242,3 +274,15 @@ def test_a_dead_end_strip_retraced_is_no_loop_and_the_robot_goes_on_round(seed: 
     rec = trial(STRIP_ROOM, "strip-room", seed=seed)
     assert rec["reached"] and rec["steps"] <= 130  # 38-109 steps measured over seeds 0-5
     assert rec["longest_emergency_run"] <= 2 and rec["collisions"] == 0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_wedged_between_a_low_crate_and_a_wall_the_robot_backs_out(seed: int) -> None:
+    rec = trial(WEDGE, "wedge", seed=seed)
+    assert rec["reached"] and rec["steps"] <= 80  # 43-57 steps measured over seeds 0-2
+    assert rec["longest_emergency_run"] <= 5
+
+
+def test_without_backing_out_the_wedge_repeats_its_emergency() -> None:
+    rec = trial(WEDGE, "wedge", OfficeEnvConfig(reflexes=ReflexConfig(back_out_after=0)), seed=0)
+    assert rec["longest_emergency_run"] > 20  # 32 measured

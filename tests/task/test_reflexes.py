@@ -302,6 +302,41 @@ def test_the_corner_shield_turns_away_from_a_post_between_the_beams():
     assert (p.action_deg, p.behaviour) == (45.0, AVOID_COLLISION)
 
 
+def test_after_three_stopped_moves_the_robot_backs_out_the_way_it_came():
+    # One full move at the goal (0°), then every move is stopped where it began. The third stop
+    # in a row triggers back out: the direction opposite the way in, 180°. When that is stopped
+    # too, the direction nearest the heading (180°) whose lane without margins is clear of the
+    # felt points and in which no move of this run was stopped: −157.5° holds the point felt
+    # 0.38 m out at 180° (across 0.145 < 0.23), −135° does not (across 0.269).
+    seqs = {}
+    for n in (3, 0):
+        r = Reflexes(ReflexConfig(back_out_after=n))
+        r.propose(vector(), 5.0)
+        r.note_action(0.0, moved_m=0.25)
+        seq = []
+        for _ in range(5):
+            p = r.propose(vector(), 4.75)
+            seq.append(p.action_deg)
+            r.note_action(p.action_deg, stopped=True, moved_m=0.0)
+        seqs[n] = seq
+    assert seqs[3] == [0.0, 67.5, 135.0, -180.0, -135.0]
+    assert seqs[0][:3] == [0.0, 67.5, 135.0] and seqs[0][3] != -180.0  # without the rule: tracking goes on
+    # A move that is not stopped ends the run: two stops, a move, two stops is no run of three.
+    r = Reflexes()
+    r.propose(vector(), 5.0)
+    r.note_action(0.0, moved_m=0.25)
+    for moved in (0.0, 0.0, 0.25, 0.0, 0.0):
+        r.propose(vector(), 4.75)
+        r.note_action(r._last_action_deg, stopped=moved == 0.0, moved_m=moved)
+    r.propose(vector(), 4.75)
+    assert r._refusals == 2
+
+
+def test_back_out_after_must_be_an_integer():
+    with pytest.raises(ConfigError, match="back_out_after"):
+        ReflexConfig(back_out_after=2.5)
+
+
 def test_edge_fraction_is_validated():
     from teseo_bullet.errors import ConfigError
 
