@@ -35,6 +35,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                     "hold a deviation for n decisions from a world's start, then the reflexes: is the shortcut gradual?"),
     "world": ("teseo_bullet.world_cli", "check a world file, draw its map, export it as GLB"),
     "snapshot": ("teseo_bullet.sim.cli", "render a headless 3-D picture of the robot in a world"),
+    "race": ("teseo_bullet.experiments.cli_race",
+             "train PPO and SAC (Stable-Baselines3) beside Teseo's learner in a world: steps to goal against env steps"),
     "bench": ("teseo_bullet.bench", "benchmarks: 'bench sim' (decision steps/s), 'bench learner' (µs per decision), 'bench reflexes' (reflex quality), 'bench learning' (the learner's targets)"),
 }
 

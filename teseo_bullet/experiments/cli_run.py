@@ -26,6 +26,15 @@ def add_override_options(parser: argparse.ArgumentParser) -> None:
                              "(repeatable; docs/env.md)")
 
 
+def add_resume_options(parser: argparse.ArgumentParser, what: str, kept: str) -> None:
+    """``--resume`` / ``--overwrite`` (exclusive) and ``--quiet`` (shared with ``race``)."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--resume", action="store_true",
+                       help=f"continue an interrupted {what} in --out (which must hold one): {kept}")
+    group.add_argument("--overwrite", action="store_true", help=f"replace an existing {what}")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def configured(args: argparse.Namespace) -> tuple:
     """(env config, learner config) from --learner, --learner-set and --env-set (checked; creates nothing)."""
     from teseo_bullet.envs.office import OfficeEnvConfig
@@ -70,11 +79,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "with --backend ray and no --ray-address, the CPUs of the local Ray")
     parser.add_argument("--backend", default="local", help="local (process pool, default) or ray")
     parser.add_argument("--ray-address", default=None, help="Ray cluster address (default: start a local Ray)")
-    group = parser.add_mutually_exclusive_group()
-    group.add_argument("--resume", action="store_true",
-                       help="continue an interrupted dataset in --out (which must hold one): skip complete runs")
-    group.add_argument("--overwrite", action="store_true", help="replace an existing dataset")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_resume_options(parser, "dataset", "skip complete runs")
 
 
 def build(args: argparse.Namespace):
