@@ -435,7 +435,8 @@ def _summaries(out: Path, manifest: dict, cfg: RaceConfig) -> tuple[Any, list[di
 
 
 def execute_race(plan: RacePlan, *, workers: int = 1, show_progress: bool = True) -> tuple[dict, list[dict]]:
-    """Compute the planned units, write each as it finishes, then the summaries; returns (manifest, table rows)."""
+    """Compute the planned units, write each as it finishes (with the summaries of the finished
+    ones), then the summaries once more with the timing; returns (manifest, table rows)."""
     from tqdm import tqdm
 
     from teseo_bullet.experiments.manifest import COMPLETE, write_manifest
@@ -466,6 +467,7 @@ def execute_race(plan: RacePlan, *, workers: int = 1, show_progress: bool = True
         manifest["timing"]["units"][f"{res.method}-{res.seed}"] = {
             "seconds": round(res.wall_seconds, 3), "env_steps": res.env_steps}
         write_manifest(out, manifest)  # the unit counts as finished from here on
+        _summaries(out, manifest, cfg)  # the table and figure of what is finished, should the race stop here
         n_done += 1
         bar.update(max(0, unit_budget(res.method) - credited))
         bar.set_postfix_str(f"units {n_done}/{len(cfg.units())}", refresh=True)
@@ -529,7 +531,7 @@ def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
     ax.set_xlabel("training environment steps (Teseo: cumulative, its trials included)")
     ax.set_ylabel("steps to goal (evaluation episode)")
     ax.set_title(f"Race in {cfg.world}: mean ± std over seeds")
-    ax.set_ylim(0, cfg.max_steps * 1.05)
+    ax.set_ylim(0, max(cfg.max_steps, cfg.threshold_steps) * 1.05)
     ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     buf = io.BytesIO()
