@@ -532,7 +532,7 @@ def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
     ax.set_ylabel("steps to goal (evaluation episode)")
     ax.set_title(f"Race in {cfg.world}: mean ± std over seeds")
     ax.set_ylim(0, max(cfg.max_steps, cfg.threshold_steps) * 1.05)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="lower right")  # the empty corner: Teseo sits left, unreached runs at the top
     fig.tight_layout()
     buf = io.BytesIO()
     # no timestamp or software tag in the PNG: the same rows give the same bytes
