@@ -63,9 +63,7 @@ def build(args: argparse.Namespace):
     checks.integer("--max-steps", max_steps, 1, MAX_STEPS)
     checks.integer("--workers", args.workers, 1, MAX_WORKERS)
     world = load_world(args.world)
-    path = shortest_path(world, world.start, world.goal)
-    if path is None:
-        raise ConfigError(f"--world {args.world}: the planner finds no path from the start to the goal")
+    path = shortest_path(world, world.start, world.goal)  # NoPathError (one line) if they are not connected
     from teseo_bullet.envs.office import OfficeEnvConfig
 
     cfg = RaceConfig(algos=algos, env_steps=args.env_steps, seeds=args.seeds, world=args.world,
