@@ -123,25 +123,9 @@ def run_case(case: TrialCase) -> TrialResult:
 
 def run_cases(cases: list[TrialCase], workers: int, progress: bool = True) -> list[TrialResult]:
     """Every case, in order, on ``workers`` processes (1: in this process)."""
-    from tqdm import tqdm
+    from teseo_bullet.bench import ordered_map
 
-    bar = tqdm(total=len(cases), desc="reflex trials", unit="trial", disable=not progress, leave=False)
-    out: list[TrialResult] = []
-    try:
-        if workers <= 1:
-            for c in cases:
-                out.append(run_case(c))
-                bar.update()
-        else:
-            import multiprocessing as mp
-
-            with mp.get_context("spawn").Pool(workers) as pool:
-                for r in pool.imap(run_case, cases):
-                    out.append(r)
-                    bar.update()
-    finally:
-        bar.close()
-    return out
+    return ordered_map(run_case, cases, workers, desc="reflex trials", unit="trial", progress=progress)
 
 
 def cases_for(worlds: list[str], starts: int) -> list[TrialCase]:

@@ -66,25 +66,10 @@ def shortest_steps(world_name: str, step_m: float) -> float:
 
 def run_tasks(tasks: list[Task], workers: int, progress: bool = True) -> list[dict[str, Any]]:
     """Every task's trial rows, in task order, on ``workers`` processes (1: in this process)."""
-    from tqdm import tqdm
+    from teseo_bullet.bench import ordered_map
 
-    rows: list[dict[str, Any]] = []
-    bar = tqdm(total=len(tasks), desc="learning runs", unit="run", disable=not progress, leave=False)
-    try:
-        if workers <= 1:
-            for t in tasks:
-                rows += run_task(t)
-                bar.update()
-        else:
-            import multiprocessing as mp
-
-            with mp.get_context("spawn").Pool(workers) as pool:
-                for r in pool.imap(run_task, tasks):
-                    rows += r
-                    bar.update()
-    finally:
-        bar.close()
-    return rows
+    return [row for rows in ordered_map(run_task, tasks, workers, desc="learning runs", unit="run", progress=progress)
+            for row in rows]
 
 
 def steps_table(rows: list[dict[str, Any]]) -> Any:

@@ -132,16 +132,10 @@ def reset_seeds(manifest: dict[str, Any], run: int) -> dict[int, int]:
     return out
 
 
-def _wrap_deg(a: float) -> float:
-    # the runner's own wrap (runner._wrap_deg): what it hands the env is float32(wrap(α) / 180)
-    from teseo_bullet.experiments.runner import _wrap_deg as wrap
-
-    return wrap(a)
-
-
 def run_episodes(ds: Dataset, run: int) -> list[Episode]:
     """The episodes of one run, in trial order (raises DatasetError when the files do not agree)."""
     from teseo_bullet.experiments.snapshots import REPLAY_STEP_COLUMNS, REPLAY_TRIAL_COLUMNS, learner_config, learner_rng, replay
+    from teseo_bullet.experiments.runner import _wrap_deg  # what the runner hands the env: float32(wrap(α) / 180)
 
     where = str(ds.path)
     columns = list(dict.fromkeys(REPLAY_STEP_COLUMNS + _STEP_COLUMNS))
