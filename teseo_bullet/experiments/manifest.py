@@ -6,6 +6,7 @@ package versions, so two datasets made by the same command differ only in ``timi
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import platform
@@ -37,18 +38,58 @@ PROBE_PATH = "probe.parquet"
 
 
 LEARNER_CODE_KEY = "teseo_bullet.learner code"
-_LEARNER_SOURCES = ("config.py", "controller.py", "records.py")
+_LEARNER_ENTRY = ("learner/config.py", "learner/controller.py", "learner/records.py")
 
 
-def learner_code_sha256() -> str:
-    """sha256 of the learner's source (the files a replay runs): the project's version number
-    does not change with every commit, and a snapshot replays only with the code that made it."""
-    import teseo_bullet.learner
+def _imported_modules(source: str) -> list[str]:
+    """Dotted names of the teseo_bullet modules (or names in them) a source file imports."""
+    out: list[str] = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module \
+                and node.module.split(".")[0] == "teseo_bullet":
+            out.append(node.module)
+            out.extend(f"{node.module}.{alias.name}" for alias in node.names)
+        elif isinstance(node, ast.Import):
+            out.extend(a.name for a in node.names if a.name.split(".")[0] == "teseo_bullet")
+    return out
 
-    folder = Path(teseo_bullet.learner.__file__).parent
+
+def learner_code_files(root: Path | None = None) -> list[str]:
+    """The package files a replay of the learner runs: the learner's modules and every
+    teseo_bullet module they import, transitively (paths relative to the package folder,
+    sorted; the top package's ``__init__.py``, which only registers the env, excluded)."""
+    if root is None:
+        import teseo_bullet
+
+        root = Path(teseo_bullet.__file__).parent
+    seen: set[str] = set()
+    todo = list(_LEARNER_ENTRY)
+    while todo:
+        rel = todo.pop()
+        if rel in seen:
+            continue
+        seen.add(rel)
+        for name in _imported_modules((root / rel).read_text(encoding="utf-8")):
+            parts = name.split(".")[1:]
+            for depth in range(1, len(parts) + 1):   # each package on the way, then the module
+                folder = Path(*parts[:depth])
+                for candidate in (folder.with_suffix(".py"), folder / "__init__.py"):
+                    if (root / candidate).is_file():
+                        todo.append(candidate.as_posix())
+    return sorted(seen)
+
+
+def learner_code_sha256(root: Path | None = None) -> str:
+    """sha256 of the learner's source (:func:`learner_code_files`): the project's version
+    number does not change with every commit, and a snapshot replays only with the code
+    that made it."""
+    if root is None:
+        import teseo_bullet
+
+        root = Path(teseo_bullet.__file__).parent
     digest = hashlib.sha256()
-    for name in _LEARNER_SOURCES:
-        digest.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
+    for rel in learner_code_files(root):
+        digest.update(rel.encode() + b"\0" + (root / rel).read_bytes() + b"\0")
     return digest.hexdigest()
 
 

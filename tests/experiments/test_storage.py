@@ -133,3 +133,27 @@ def test_trial_row_groups_hold_whole_trials():
     assert trial_row_groups([0, 10, 30, 35], 50, 100) == [(0, 50)]
     # a trial longer than the limit is a group of its own
     assert trial_row_groups([0, 40, 45], 50, 30) == [(0, 40), (40, 50)]
+
+
+def test_the_learner_code_hash_covers_what_the_learner_imports(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    import teseo_bullet
+    from teseo_bullet.experiments.manifest import learner_code_files, learner_code_sha256
+
+    root = tmp_path / "teseo_bullet"
+    shutil.copytree(Path(teseo_bullet.__file__).parent, root,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    files = learner_code_files(root)
+    # the controller's lane test and its decoding of the 40-vector run in every replay
+    assert {"learner/controller.py", "task/reflexes.py", "task/situation.py", "errors.py"} <= set(files)
+    assert "sim/simulation.py" not in files and "__init__.py" not in files
+    before = learner_code_sha256(root)
+    assert learner_code_sha256(root) == before
+    with open(root / "sim" / "simulation.py", "a", encoding="utf-8") as f:
+        f.write("\n# not the learner's\n")
+    assert learner_code_sha256(root) == before
+    with open(root / "task" / "situation.py", "a", encoding="utf-8") as f:
+        f.write("\n# the learner's\n")
+    assert learner_code_sha256(root) != before
