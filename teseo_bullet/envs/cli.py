@@ -29,6 +29,35 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="start from a random free pose in the world's 'office' region")
 
 
+REVISIT_RADIUS_M = 0.25  # one decision step
+REVISIT_MIN_GAP = 3  # decisions: the steps just before are the same stretch of the route
+REVISIT_ANGLE_DEG = 45.0  # two prototypes apart
+
+
+def revisits(xy: np.ndarray, radius_m: float = REVISIT_RADIUS_M, min_gap: int = REVISIT_MIN_GAP,
+             angle_deg: float = REVISIT_ANGLE_DEG) -> int:
+    """Decisions taken within ``radius_m`` of an earlier decision of the same trial (at least
+    ``min_gap`` decisions before) that moved more than ``angle_deg`` another way.
+
+    ``xy`` is the (n + 1, 2) path: point t is where decision t was taken, t + 1 where it
+    ended. The 40-vector does not depend on the robot's heading (the turret faces the goal),
+    so at such a place one situation asks for two actions: a network that copies the first
+    sends the robot back along it (docs/worlds.md, "Places passed twice").
+    """
+    pts = np.asarray(xy, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"a path must have shape (n, 2), got {pts.shape}")
+    p, move = pts[:-1], np.diff(pts, axis=0)
+    heading = np.degrees(np.arctan2(move[:, 1], move[:, 0]))
+    count = 0
+    for t in range(min_gap, len(p)):
+        earlier = slice(0, t - min_gap + 1)
+        near = np.hypot(*(p[earlier] - p[t]).T) < radius_m
+        turned = np.abs((heading[earlier] - heading[t] + 180.0) % 360.0 - 180.0) > angle_deg
+        count += bool(np.any(near & turned))
+    return count
+
+
 # Overrides the reflexes: (decision index from 0, info before it) -> α in degrees, or None to
 # take the reflexes' proposal.
 Override = Callable[[int, dict[str, Any]], "float | None"]
@@ -70,6 +99,7 @@ def run_trial(env: Any, *, seed: int, max_steps: int, random_start: bool,
     return {
         "reached": reached, "steps": steps, "total_reinforcement": total, "collisions": collisions,
         "emergencies": emergencies, "longest_emergency_run": longest, "ir_steps": ir_steps, "path_length": float(np.hypot(*np.diff(pts, axis=0).T).sum()) if steps else 0.0,
+        "revisits": revisits(pts) if steps else 0,
         "behaviours": Counter(behaviours), "xy": pts, "behaviour_per_step": behaviours,
     }
 
@@ -101,6 +131,8 @@ def main(args: argparse.Namespace) -> int:
     print(f"total reinforcement {rec['total_reinforcement']:.2f}, collisions {rec['collisions']}, "
           f"emergencies {rec['emergencies']}, path length {rec['path_length']:.2f} m")
     print("behaviours: " + ", ".join(f"{b} {rec['behaviours'].get(b, 0)}" for b in BEHAVIOUR_MARKS))
+    print(f"IR sees something at {rec['ir_steps']} decisions; {rec['revisits']} decisions revisit a place the "
+          f"trial left another way (within {REVISIT_RADIUS_M} m, turned > {REVISIT_ANGLE_DEG:g}°)")
     # Point i of the path is where the behaviour of step i decided (the last point has none).
     per_step = np.array(rec["behaviour_per_step"] + [""])
     marks = {b: np.flatnonzero(per_step == b) for b in BEHAVIOUR_MARKS}

@@ -146,3 +146,20 @@ def test_cli_prints_the_table_and_writes_the_csv(tmp_path, capsys) -> None:
     assert "given waypoints    4.12 m" in out
     back = pd.read_csv(csv)
     assert len(back) == 4 and set(COLUMNS) <= set(back.columns) and (back["world"] == "probe-room").all()
+
+
+def test_revisits_counts_places_left_another_way():
+    from teseo_bullet.envs.cli import revisits
+
+    out = [(0.25 * k, 0.0) for k in range(9)]            # decisions at x = 0 … 1.75 going east, ends at 2
+    back = [(2.0 - 0.25 * k, 0.0) for k in range(1, 9)]  # decisions at x = 2 … 0.25 going west
+    # the decisions at x = 1.5 … 0.25 lie on an earlier decision at least 3 before; x = 1.75
+    # is 0.25 m from x = 1.5 (not nearer) and its own x = 1.75 decision is only 2 before
+    assert revisits(np.array(out + back)) == 6
+    # the same way back 0.3 m to the side, or the same place passed again the same way: none
+    beside = [(2.0 - 0.25 * k, 0.3) for k in range(0, 9)]
+    assert revisits(np.array(out + beside)) == 0
+    loop = out + [(2.0, 0.5), (0.0, 0.5), (0.0, 0.0), (0.25, 0.0), (0.5, 0.0)]
+    assert revisits(np.array(loop)) == 0
+    with pytest.raises(ValueError, match="shape"):
+        revisits(np.zeros((4, 3)))
