@@ -13,15 +13,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-# The chapter's Table 1, "final performances", mean and standard deviation. Its standard
-# deviations are population ones (ddof=0): for the integer columns (steps, modules) only
-# sum-of-squares/n reproduces the printed decimals over ten runs, hence DEFAULT_DDOF = 0.
-PAPER_TABLE1: dict[str, tuple[float, float]] = {
-    "total_reinforcement": (-6.52, 0.2108),
-    "steps": (42.8, 0.8718),
-    "n_exemplars": (88.6, 2.0010),
-    "n_modules": (47.6, 1.9596),
-}
+from teseo_bullet.paper import PAPER_TABLE1
+
+# The chapter's standard deviations are population ones (teseo_bullet.paper), hence ddof 0.
 DEFAULT_DDOF = 0
 
 #: The per-trial quantities of the learning curves (paper figs 7-9), in the order drawn.

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from teseo_bullet.angles import wrap_deg
 from teseo_bullet.task.situation import IR_SLICE
 
 BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
@@ -53,7 +54,7 @@ def revisits(xy: np.ndarray, radius_m: float = REVISIT_RADIUS_M, min_gap: int = 
     for t in range(min_gap, len(p)):
         earlier = slice(0, t - min_gap + 1)
         near = np.hypot(*(p[earlier] - p[t]).T) < radius_m
-        turned = np.abs((heading[earlier] - heading[t] + 180.0) % 360.0 - 180.0) > angle_deg
+        turned = np.abs(wrap_deg(heading[earlier] - heading[t])) > angle_deg
         count += bool(np.any(near & turned))
     return count
 

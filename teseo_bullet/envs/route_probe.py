@@ -23,8 +23,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from teseo_bullet.envs.cli import run_trial
 from teseo_bullet import checks
+from teseo_bullet.angles import wrap_deg
+from teseo_bullet.envs.cli import run_trial
 from teseo_bullet.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -155,7 +156,7 @@ def follow_path(env: OfficeEnv, points: np.ndarray, *, seed: int = 0, max_steps:
         target = at(along(here) + lookahead_m)
         to_goal = math.atan2(info["goal_y"] - here[1], info["goal_x"] - here[0])
         heading = math.atan2(target[1] - here[1], target[0] - here[0])
-        return (math.degrees(heading - to_goal) + 180.0) % 360.0 - 180.0
+        return wrap_deg(math.degrees(heading - to_goal))
 
     return TrialFigures.of(run_trial(env, seed=seed, max_steps=max_steps, random_start=False, override=override))
 

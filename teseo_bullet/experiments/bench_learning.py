@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-#: the paper's Table 1 means (runner.PAPER_TABLE1) and the tolerance the targets allow
+#: the paper's Table 1 means (teseo_bullet.paper.PAPER_TABLE1) and the tolerance the targets allow
 TABLE1_TOLERANCE = 0.35
 
 
@@ -116,7 +116,7 @@ def office_figures(rows: list[dict[str, Any]], shortest: float) -> dict[str, Any
 
 def office_checks(f: dict[str, Any]) -> list[tuple[str, str, str, bool]]:
     """(target, wanted, measured, holds) for one seed's figures."""
-    from teseo_bullet.experiments.runner import PAPER_TABLE1
+    from teseo_bullet.paper import PAPER_TABLE1
 
     runs = f["runs"]
     need = math.ceil(13 * runs / 15)

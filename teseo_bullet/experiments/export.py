@@ -135,7 +135,7 @@ def reset_seeds(manifest: dict[str, Any], run: int) -> dict[int, int]:
 def run_episodes(ds: Dataset, run: int) -> list[Episode]:
     """The episodes of one run, in trial order (raises DatasetError when the files do not agree)."""
     from teseo_bullet.experiments.snapshots import REPLAY_STEP_COLUMNS, REPLAY_TRIAL_COLUMNS, learner_config, learner_rng, replay
-    from teseo_bullet.experiments.runner import _wrap_deg  # what the runner hands the env: float32(wrap(α) / 180)
+    from teseo_bullet.angles import wrap_deg  # what the runner hands the env: float32(wrap(α) / 180)
 
     where = str(ds.path)
     columns = list(dict.fromkeys(REPLAY_STEP_COLUMNS + _STEP_COLUMNS))
@@ -159,7 +159,7 @@ def run_episodes(ds: Dataset, run: int) -> list[Episode]:
     reward = steps.column("reward").to_numpy()
     term = steps.column("terminated").to_numpy(zero_copy_only=False)
     trunc = steps.column("truncated").to_numpy(zero_copy_only=False)
-    action = np.array([[_wrap_deg(a) / 180.0] for a in alphas], dtype=np.float32).reshape(-1, 1)
+    action = np.array([[wrap_deg(a) / 180.0] for a in alphas], dtype=np.float32).reshape(-1, 1)
     out = []
     cols = {name: trials.column(name).to_pylist() for name in ("trial", "phase", "world", "reached")}
     for k in range(n_trials):

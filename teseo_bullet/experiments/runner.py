@@ -31,6 +31,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from teseo_bullet.angles import wrap_deg
 from teseo_bullet.errors import DatasetError
 from teseo_bullet.experiments.config import TeseoConfig, config_to_dict, total_trials
 from teseo_bullet.experiments.manifest import (
@@ -62,14 +63,8 @@ from teseo_bullet.experiments.writer import (
     sha256_file,
     write_row_groups,
 )
+from teseo_bullet.paper import PAPER_TABLE1
 
-#: Table 1 of the chapter: final performance, mean (std) over the runs.
-PAPER_TABLE1 = {
-    "total_reinforcement": (-6.52, 0.21),
-    "steps": (42.8, 0.87),
-    "n_exemplars": (88.6, 2.0),
-    "n_modules": (47.6, 1.96),
-}
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -84,11 +79,6 @@ class RunResult:
     trials: bytes  # Parquet, TRIALS_SCHEMA, this run's rows
     snapshots: tuple[bytes, ...]  # controller .npz after trial 1, 2, ... (written only with --snapshots files)
     wall_seconds: float
-
-
-def _wrap_deg(a: float) -> float:
-    """Angle in degrees wrapped to [-180, 180)."""
-    return (a + 180.0) % 360.0 - 180.0
 
 
 def _worlds(world_texts: dict[str, dict[str, str]]) -> dict[str, Any]:
@@ -181,7 +171,7 @@ def _run_trial(env: Any, learner: Any, steps: Recorder, run: int, trial: int, ph
         # The learner's inputs, recorded below exactly as given (obs is float32, as stored).
         reflex_deg, b_est = float(info["reflex_action_deg"]), float(info["b_estimate"])
         d = learner.decide(obs, reflex_deg, info["reflex"], b_est)
-        action = np.array([_wrap_deg(float(d.action_deg)) / 180.0], dtype=np.float32)
+        action = np.array([wrap_deg(float(d.action_deg)) / 180.0], dtype=np.float32)
         next_obs, z, terminated, truncated, next_info = env.step(action)
         # the step limit is the runner's (experiment.max_steps), whatever the env's own
         truncated = bool(truncated) or (not terminated and step + 1 >= max_steps)

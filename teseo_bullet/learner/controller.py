@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from teseo_bullet.angles import wrap_deg
 from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.learner.config import LearnerConfig
 from teseo_bullet.learner.records import Decision, Greedy, Learning
@@ -39,15 +40,6 @@ _DIRECT_MAX = 256  # up to this many exemplars, _near computes every distance wi
 _ARANGE = np.arange(_DIRECT_MAX, dtype=np.int64)
 _ARANGE.setflags(write=False)
 _GREEDY_CHUNK = 1 << 21  # situations × exemplars per block in greedy()
-
-
-def wrap_deg(angle: float) -> float:
-    """Wrap an angle in degrees to [−180, 180)."""
-    return float((angle + 180.0) % 360.0 - 180.0)
-
-
-def _wrap_deg_array(angle: np.ndarray) -> np.ndarray:
-    return np.mod(angle + 180.0, 360.0) - 180.0
 
 
 # The opportunity a reflex step is reported as, by the reason the reflexes acted (_Pending.kind).
@@ -227,7 +219,7 @@ class Controller:
 
     # ------------------------------------------------------------------ angles
     def _idx_to_deg(self, idx: np.ndarray) -> np.ndarray:
-        return _wrap_deg_array(idx.astype(np.float64) * self._config.direction_step_deg)
+        return wrap_deg(idx.astype(np.float64) * self._config.direction_step_deg)
 
     def _nearest_idx(self, angle_deg: float) -> int:
         """Index of the prototypical action nearest to an angle (ties: numpy's round-half-even)."""
@@ -822,7 +814,7 @@ class Controller:
         proto = np.full(N, np.nan)
         proto[ok] = self._idx_to_deg(self._pa[module[ok]])
         s = np.clip(mu, -self._config.s_max_deg, self._config.s_max_deg)
-        action = np.where(ok, _wrap_deg_array(proto + s), np.nan)
+        action = np.where(ok, wrap_deg(proto + s), np.nan)
         return Greedy(module=module, prototype_deg=proto, mu_deg=mu, action_deg=action)
 
     # ------------------------------------------------------------------ construction from arrays

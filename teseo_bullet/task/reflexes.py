@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from teseo_bullet.angles import wrap_deg
 from teseo_bullet.errors import ConfigError
 from teseo_bullet.task.situation import N_IR, SituationConfig, ranges_m
 
@@ -62,11 +63,6 @@ BEHAVIOURS = (AVOID_COLLISION, MOVE_TO_GOAL, TRACK_BOUNDARY)  # priority order (
 
 LEFT = 1  # the tracked obstacle is kept on the robot's left (the robot goes round it counter-clockwise)
 RIGHT = -1  # kept on the right (the robot goes round it clockwise)
-
-
-def wrap_deg(angle_deg: float | np.ndarray) -> float | np.ndarray:
-    """Wrap degrees (a float or an array) into [−180, 180)."""
-    return (angle_deg + 180.0) % 360.0 - 180.0
 
 
 def direction_index(angle_deg: float) -> int:

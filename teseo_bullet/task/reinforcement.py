@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from teseo_bullet.angles import wrap_deg
 from teseo_bullet.errors import ConfigError
 
 N_RING = 16  # sensors per ring (paper)
@@ -75,7 +76,7 @@ def facing_min_range(ir_m: np.ndarray, sonar_m: np.ndarray, action_deg: float,
     counter-clockwise from the goal); ``action_deg`` is α, the travel direction relative to
     the goal. The sensor nearest to α always counts, so the cone is never empty.
     """
-    off = np.abs((_RING_DEG - float(action_deg) + 180.0) % 360.0 - 180.0)
+    off = np.abs(wrap_deg(_RING_DEG - float(action_deg)))
     facing = off <= max(float(cfg.facing_cone_deg), float(off.min()))
     return float(min(np.min(np.asarray(ir_m)[facing]), np.min(np.asarray(sonar_m)[facing])))
 
