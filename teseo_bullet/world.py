@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from teseo_bullet.errors import WorldError
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 
 if TYPE_CHECKING:  # trimesh is imported lazily: only the 3-D export needs it
     import trimesh
@@ -32,7 +33,7 @@ if TYPE_CHECKING:  # trimesh is imported lazily: only the 3-D export needs it
 KINDS = ("wall", "door_frame", "furniture", "box")
 SHAPES = ("box", "cylinder")
 
-ROBOT_RADIUS = 0.23  # m, Nomad 200 base (SPEC §2: 0.46 m diameter); start/goal must fit a disc this size
+ROBOT_RADIUS = ROBOT_RADIUS_M  # m; start/goal must fit a disc this size
 DEFAULT_GOAL_RADIUS = 0.25  # m, SPEC §1
 # Default obstacle heights by kind (m). All exceed the robot's 0.76 m so that every range
 # sensor on the turret sees every obstacle; a file can set `height` per obstacle.

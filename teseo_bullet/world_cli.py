@@ -9,6 +9,7 @@ from pathlib import Path
 from teseo_bullet import checks
 from teseo_bullet.checks import MAX_ROBOT_RADIUS
 from teseo_bullet.errors import ConfigError, TeseoError
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 from teseo_bullet.planning import MAX_CELL, MAX_GRID_CELLS, MIN_CELL
 
 
@@ -25,7 +26,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--toml", metavar="FILE", type=Path,
                         help="write the flattened, self-contained world file (what a dataset stores; .toml)")
     parser.add_argument("--robot-radius", type=float, default=None, metavar="M",
-                        help=f"robot radius for the shortest path, 0 to {MAX_ROBOT_RADIUS:g} m (default 0.23 m)")
+                        help=f"robot radius for the shortest path, 0 to {MAX_ROBOT_RADIUS:g} m (default {ROBOT_RADIUS_M:g} m)")
     parser.add_argument("--cell", type=float, default=0.05, metavar="M",
                         help=f"planner grid step, {MIN_CELL:g} to {MAX_CELL:g} m (default 0.05 m); the grid may have "
                              f"at most {MAX_GRID_CELLS:,} cells")

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from teseo_bullet.checks import MAX_DPI, MAX_ROBOT_RADIUS, MIN_DPI
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -14,9 +15,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="folder for the figures and report, existing or creatable (default: DATASET/report)")
     parser.add_argument("--run", type=int, default=None, help="run whose trajectories and maps are drawn (default: the first complete run)")
     parser.add_argument(
-        "--robot-radius", type=float, default=0.23, metavar="M",
+        "--robot-radius", type=float, default=ROBOT_RADIUS_M, metavar="M",
         help=f"radius (m) of the disc the shortest-path planner clears, for path efficiency, "
-             f"above 0 and at most {MAX_ROBOT_RADIUS:g} (default: 0.23)",
+             f"above 0 and at most {MAX_ROBOT_RADIUS:g} (default: {ROBOT_RADIUS_M:g})",
     )
     parser.add_argument("--dpi", type=int, default=110,
                         help=f"resolution of the PNG figures, {MIN_DPI} to {MAX_DPI} (default: 110)")

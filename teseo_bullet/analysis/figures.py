@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from teseo_bullet.analysis import maps, plots, transforms
 from teseo_bullet.analysis.load import dataset_worlds, snapshot_trials
 from teseo_bullet.errors import DatasetError
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 
 #: Trials whose paths the paper shows (figs 5 and 6); the run's last learning trial is added.
 TRAJECTORY_TRIALS: tuple[int, ...] = (1, 10)
@@ -251,7 +252,7 @@ def phase_curves(ds: Any) -> Drawn:
     return Drawn(fig, summary, f"Total reinforcement and steps per trial, mean ±1 std over runs, by phase ({phases}).")
 
 
-def table1(ds: Any, *, robot_radius: float = 0.23) -> pd.DataFrame:
+def table1(ds: Any, *, robot_radius: float = ROBOT_RADIUS_M) -> pd.DataFrame:
     """Table 1 (ours beside the paper's) with path efficiency and clearance, for a dataset."""
     trials = ds.trials()
     with_eff = transforms.path_efficiency(trials, dataset_worlds(ds), robot_radius=robot_radius)

@@ -20,6 +20,7 @@ import pandas as pd
 
 from teseo_bullet.analysis import figures, transforms
 from teseo_bullet.analysis.load import experiment_name, has_probe, open_dataset, snapshot_trials
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 
 DPI = 110
 
@@ -102,7 +103,7 @@ def build_report(
     out: str | Path | None = None,
     *,
     run: int | None = None,
-    robot_radius: float = 0.23,
+    robot_radius: float = ROBOT_RADIUS_M,
     dpi: int = DPI,
     animations: bool = True,
 ) -> Report:

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from teseo_bullet.paper import PAPER_TABLE1
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 
 # The chapter's standard deviations are population ones (teseo_bullet.paper), hence ddof 0.
 DEFAULT_DDOF = 0
@@ -184,7 +185,7 @@ def shortest_path_length(
     start_xy: tuple[float, float],
     goal_xy: tuple[float, float],
     *,
-    robot_radius: float = 0.23,
+    robot_radius: float = ROBOT_RADIUS_M,
     cell: float = 0.05,
 ) -> float:
     """Length (m) of the shortest collision-free path for a disc of ``robot_radius``.
@@ -210,7 +211,7 @@ def path_efficiency(
     trials: pd.DataFrame,
     worlds: Any,
     *,
-    robot_radius: float = 0.23,
+    robot_radius: float = ROBOT_RADIUS_M,
     cell: float = 0.05,
     planner: Callable[..., float] | None = None,
 ) -> pd.DataFrame:

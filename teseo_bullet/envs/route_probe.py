@@ -27,6 +27,7 @@ from teseo_bullet import checks
 from teseo_bullet.angles import wrap_deg
 from teseo_bullet.envs.cli import run_trial
 from teseo_bullet.errors import ConfigError
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -241,7 +242,7 @@ def main(args: argparse.Namespace) -> int:
           f"for n decisions, then the reflexes")
     print(f"  reflexes alone     {reflex.steps} steps{'' if reflex.reached else ' (not reached)'}, "
           f"z {reflex.total_reinforcement:.1f}, IR sees something at {reflex.ir_share:.0%} of decisions")
-    print(f"  shortest path      {plan.length:.2f} m = {shortest_steps:.1f} steps of {step_m:g} m (planner, radius 0.23 m)")
+    print(f"  shortest path      {plan.length:.2f} m = {shortest_steps:.1f} steps of {step_m:g} m (planner, radius {ROBOT_RADIUS_M:g} m)")
     if along_plan is None:
         print(f"  planner's path     none with {args.path_clearance:g} m more clearance (try a smaller --path-clearance)")
     else:

@@ -42,7 +42,7 @@ import pyarrow.parquet as pq
 
 from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.experiments.dataset import Dataset
-from teseo_bullet.experiments.manifest import TRIALS_PATH, steps_path
+from teseo_bullet.experiments.manifest import TRIALS_PATH, run_streams, seed_from_record, steps_path
 from teseo_bullet.experiments.schema import FINAL_SITUATION_COLUMNS, SITUATION_COLUMNS
 
 NAMESPACE = "teseo_bullet"
@@ -117,13 +117,12 @@ def reset_seeds(manifest: dict[str, Any], run: int) -> dict[int, int]:
     """
     entry = next((r for r in manifest["runs"] if r.get("run") == run), None)
     try:
-        seed = entry["seed"]
-        ss = np.random.SeedSequence(int(seed["entropy"]), spawn_key=tuple(int(k) for k in seed["spawn_key"]))
+        ss = seed_from_record(entry["seed"])
         phases = manifest["config"]["experiment"]["phases"]
         counts = [int(p["trials"]) for p in phases]
     except (KeyError, TypeError, ValueError):
         raise DatasetError(f"run {run}: the manifest has no valid seed or phases, so reset seeds cannot be derived") from None
-    env_ss, _ = ss.spawn(2)
+    env_ss, _ = run_streams(ss)
     out: dict[int, int] = {}
     first = 1
     for phase_ss, count in zip(env_ss.spawn(len(counts)), counts):

@@ -115,6 +115,19 @@ def seed_record(ss: np.random.SeedSequence) -> dict[str, Any]:
     return {"entropy": int(ss.entropy), "spawn_key": [int(k) for k in ss.spawn_key]}
 
 
+def seed_from_record(record: Any) -> np.random.SeedSequence:
+    """Inverse of :func:`seed_record` (a fresh sequence); a malformed record raises
+    KeyError, TypeError or ValueError."""
+    return np.random.SeedSequence(int(record["entropy"]), spawn_key=tuple(int(k) for k in record["spawn_key"]))
+
+
+def run_streams(ss: np.random.SeedSequence) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
+    """(env, learner): the two children of a run's fresh seed sequence. The env's spawns one
+    child per phase (the seed of its first reset); the learner's seeds its Generator."""
+    env_ss, learner_ss = ss.spawn(2)
+    return env_ss, learner_ss
+
+
 def new_manifest(
     experiment: str,
     config: dict[str, Any],

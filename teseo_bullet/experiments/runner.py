@@ -43,6 +43,7 @@ from teseo_bullet.experiments.manifest import (
     load_manifest,
     new_manifest,
     run_seeds,
+    run_streams,
     snapshot_path,
     steps_path,
     write_manifest,
@@ -98,7 +99,7 @@ def compute_run(tree: TeseoConfig, run: int, world_texts: dict[str, dict[str, st
 
     started = time.perf_counter()
     exp = tree.experiment
-    env_ss, learner_ss = run_seeds(exp.seed, exp.runs)[run].spawn(2)
+    env_ss, learner_ss = run_streams(run_seeds(exp.seed, exp.runs)[run])
     phase_seeds = env_ss.spawn(len(exp.phases))
     worlds = _worlds(world_texts)
     learner = Controller(tree.learner, np.random.default_rng(learner_ss))

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import pyarrow as pa
 
+from teseo_bullet.task.situation import N_GOAL_UNITS as N_GOAL
+from teseo_bullet.task.situation import N_IR, N_SONAR
+
 SCHEMA_VERSION = 2
 
-N_IR = 16
-N_SONAR = 16
-N_GOAL = 8
 IR_COLUMNS = [f"ir_{k:02d}" for k in range(N_IR)]
 SONAR_COLUMNS = [f"sonar_{k:02d}" for k in range(N_SONAR)]
 GOAL_COLUMNS = [f"goal_{k}" for k in range(N_GOAL)]

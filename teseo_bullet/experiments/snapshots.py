@@ -24,7 +24,7 @@ import numpy as np
 import pyarrow as pa
 
 from teseo_bullet.errors import ConfigError, DatasetError
-from teseo_bullet.experiments.manifest import LEARNER_CODE_KEY, learner_code_sha256
+from teseo_bullet.experiments.manifest import LEARNER_CODE_KEY, learner_code_sha256, run_streams, seed_from_record
 from teseo_bullet.experiments.schema import FINAL_SITUATION_COLUMNS, SITUATION_COLUMNS
 from teseo_bullet.experiments.writer import sha256_bytes
 
@@ -105,11 +105,10 @@ def learner_config(manifest: dict[str, Any], where: str) -> LearnerConfig:
 def learner_rng(run_entry: dict[str, Any], where: str) -> np.random.Generator:
     """The learner's generator of a run, as the runner seeded it (second child of the run's sequence)."""
     try:
-        seed = run_entry["seed"]
-        ss = np.random.SeedSequence(int(seed["entropy"]), spawn_key=tuple(int(k) for k in seed["spawn_key"]))
+        ss = seed_from_record(run_entry["seed"])
     except (KeyError, TypeError, ValueError):
         raise DatasetError(f"{where}: run {run_entry.get('run')!r} has no valid seed (entropy, spawn_key)") from None
-    return np.random.default_rng(ss.spawn(2)[1])
+    return np.random.default_rng(run_streams(ss)[1])
 
 
 def recorded_sha256(run_entry: dict[str, Any], trial: int, where: str) -> str:

@@ -32,6 +32,7 @@ import numpy as np
 from typing import TYPE_CHECKING
 
 from teseo_bullet.learner.controller import Controller, wrap_deg
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, reinforcement
 from teseo_bullet.task.situation import SituationConfig, situation
 
@@ -84,7 +85,7 @@ class SyntheticWorld:
 
     @classmethod
     def from_world(cls, world: World, *, start_offset: tuple[float, float] = (0.0, 0.0),
-                   robot_radius: float = 0.23) -> SyntheticWorld:
+                   robot_radius: float = ROBOT_RADIUS_M) -> SyntheticWorld:
         """The world file's layout as rectangles: each obstacle becomes its axis-aligned bounding
         box (exact for the unrotated boxes of the built-in worlds; a cylinder becomes the square
         around it, a rotated box the rectangle around it). Bounds, start (moved by

@@ -49,6 +49,7 @@ import numpy as np
 
 from teseo_bullet.angles import wrap_deg
 from teseo_bullet.errors import ConfigError
+from teseo_bullet.nomad import ROBOT_RADIUS_M
 from teseo_bullet.task.situation import N_IR, SituationConfig, ranges_m
 
 N_DIRECTIONS = 16
@@ -134,7 +135,7 @@ class ReflexConfig:
             (``gen:68``, start 3).
     """
 
-    robot_radius_m: float = 0.23
+    robot_radius_m: float = ROBOT_RADIUS_M
     step_m: float = 0.25
     front_margin_m: float = 0.2
     side_margin_m: float = 0.04

@@ -71,6 +71,10 @@ def test_geometry_read_from_the_urdf() -> None:
     assert g.ir.names == tuple(f"ir_{k:02d}" for k in range(16))
     assert np.allclose(np.diff(g.sonar.yaw), math.pi / 8)
     assert np.allclose(g.ir.radius, 0.23) and g.base_radius == 0.23
+    # the one radius the planner, the reflexes and the worlds use is the URDF's
+    from teseo_bullet.nomad import ROBOT_RADIUS_M
+
+    assert g.base_radius == ROBOT_RADIUS_M
     assert math.isclose(g.ir.z, 0.67) and math.isclose(g.sonar.z, 0.73)
 
 
