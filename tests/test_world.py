@@ -169,7 +169,7 @@ def office_path(builtins):
 def test_builtins_load_with_descriptions_and_regions(builtins):
     from teseo_bullet._resources import builtin_worlds
 
-    assert builtin_worlds() == ["office", "office-box", "office-goal2", "office-v1", "office-v1-box", "office-v1-goal2"]
+    assert builtin_worlds() == ["office", "office-box", "office-corner", "office-goal2", "office-v1", "office-v1-box", "office-v1-goal2"]
     for name, w in builtins.items():
         assert w.name == name and w.description
         assert {"office", "corridor", "probe"} <= set(w.regions)
