@@ -54,14 +54,20 @@ def _imported_modules(source: str) -> list[str]:
     return out
 
 
+def _package_root(root: Path | None) -> Path:
+    """``root``, or the installed teseo_bullet package's folder."""
+    if root is not None:
+        return root
+    import teseo_bullet
+
+    return Path(teseo_bullet.__file__).parent
+
+
 def learner_code_files(root: Path | None = None) -> list[str]:
     """The package files a replay of the learner runs: the learner's modules and every
     teseo_bullet module they import, transitively (paths relative to the package folder,
     sorted; the top package's ``__init__.py``, which only registers the env, excluded)."""
-    if root is None:
-        import teseo_bullet
-
-        root = Path(teseo_bullet.__file__).parent
+    root = _package_root(root)
     seen: set[str] = set()
     todo = list(_LEARNER_ENTRY)
     while todo:
@@ -83,10 +89,7 @@ def learner_code_sha256(root: Path | None = None) -> str:
     """sha256 of the learner's source (:func:`learner_code_files`): the project's version
     number does not change with every commit, and a snapshot replays only with the code
     that made it."""
-    if root is None:
-        import teseo_bullet
-
-        root = Path(teseo_bullet.__file__).parent
+    root = _package_root(root)
     digest = hashlib.sha256()
     for rel in learner_code_files(root):
         digest.update(rel.encode() + b"\0" + (root / rel).read_bytes() + b"\0")
