@@ -81,7 +81,7 @@ class LearnerConfig:
     """When c_j reaches stuck_c (> 0) on a penalty, the step is also treated as 'rather badly'
     (§6.3: an exemplar of no module is left at x, so the reflexes act there next time) and c_j
     is reset to 0 (ours; 0 = off, the paper's rules). With σ = 0 it is what ends a cycle the
-    modules would otherwise repeat forever; see docs/learner.md, "The office"."""
+    modules would otherwise repeat forever; see docs/learner.md, "Stuck modules (`stuck_c`)"."""
     td_mode: str = "step"
     """What one TD transition is (ours). 'step' (the chapter read literally): every decision,
     δ = z + b_i − b_j even when the next situation is won by the same module, so a module that
@@ -303,7 +303,7 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # The chapter's constants and our literal readings of what it leaves open.
     "paper": {},
     # Ours: what makes the learner find and keep the short route in the simulated office
-    # (measured in docs/learner.md, "A learner that learns the office"). It departs from the
+    # (docs/learner.md, "The `ours` preset"). It departs from the
     # paper in k_d (0.7 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
     # (σ = 0: the k_exp switch to the best-valued active module is the only exploration), and
     # a route that reaches the goal within 3 b̂₀ settles and is anchored (docs/learner.md,
