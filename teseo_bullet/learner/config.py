@@ -48,149 +48,54 @@ class LearnerConfig:
     s_max_deg: float = 45.0
     """Bound of the exploration s of eq. 6.3, degrees (paper)."""
 
-    # --- choices the chapter leaves open (ours) ---------------------------------------------
+    # --- choices the chapter leaves open (ours); docs/learner.md gives each its reason --------
     k_z: float = -0.5
-    """Negative constant separating 'within expectations' (δ ≥ k_z) from 'rather badly' (ours)."""
+    """'Within expectations' iff δ ≥ k_z, else 'rather badly' (§6.2, §6.3; negative)."""
     sigma_per_c_deg: float = 7.5
-    """σ = sigma_per_c_deg · c_j, degrees (ours: the chapter says only 'proportional to c_j').
-    σ = 0 (c_j = 0) means no exploration: l = μ, s = clip(μ), and the eligibility is 0."""
+    """σ of eq. 6.2 = sigma_per_c_deg · c_j, degrees ('proportional to c_j'); σ = 0: l = μ, no draw."""
     activation: str = "linear"
-    """Exemplar activation shape (ours): 'linear' a = max(0, 1 − r/d); 'quadratic' a = max(0, 1 − (r/d)²)."""
+    """Exemplar activation: 'linear' a = max(0, 1 − r/d) or 'quadratic' a = max(0, 1 − (r/d)²)."""
     growth_overlap: str = "spheres"
-    """Overlap test of growth (ours): 'spheres' — ‖x − v‖ < k_d + d_j (the new sphere meets an
-    exemplar sphere of the module); 'centre' — ‖x − v‖ < d_j (x lies inside an exemplar's field)."""
+    """Growth's overlap test: 'spheres' ‖x − v‖ < k_d + d_j, or 'centre' ‖x − v‖ < d_j."""
     unassigned_radius: float | None = None
-    """Receptive-field width of an exemplar that belongs to no module (§6.3) (ours; None = k_d)."""
+    """Field width of an exemplar of no module (§6.3); None = k_d."""
     d_max: float | None = None
-    """Upper bound on d_j when it grows on reward (ours; None = 1.5 k_d, 0.6 with the paper's k_d).
-    The paper sets none, and math.inf reads it so. Unbounded, a module rewarded at every corridor
-    step (z = 0) widens without end, until its 'move to goal' captures open situations inside the
-    office and drives the robot back into the dead end; measured in docs/learner.md, "d_max"."""
+    """Cap on d_j's growth on reward; None = 1.5 k_d, math.inf = none (the paper's text)."""
     k_exp_at_zero: bool = False
-    """Whether c_j = 0 counts as 'divisible by k_exp' (ours: False). Read literally, 0 is divisible,
-    so a module that has just been rewarded would borrow another module's prototype; we read the
-    rule as exploration triggered every k_exp-th use without improvement, so c_j = 0 uses pa_j."""
+    """Whether c_j = 0 counts as 'divisible by k_exp' (False: a just-rewarded module uses pa_j)."""
     zero_is_reward: bool = True
-    """Whether δ = 0 exactly adapts the module as a reward (ours: True, as β of eq. 6.5 treats
-    δ ≥ 0; a straight move to the goal, z = 0, inside one module is then not a failure)."""
+    """Whether δ = 0 adapts the module as a reward (the side eq. 6.5's β puts it on)."""
     critic_when_badly: bool = False
-    """Whether b_j also learns by TD(0) on a 'rather badly' step (ours; default False, as §6.3
-    lists only the topology change; §5.1 states the critic for every classified step, so True
-    is the other defensible reading)."""
+    """Whether b_j also learns by TD(0) on a 'rather badly' step (§6.3 lists only the topology change)."""
+
+    # --- extensions (ours; off in `paper`) ---------------------------------------------------
     stuck_c: int = 0
-    """When c_j reaches stuck_c (> 0) on a penalty, the step is also treated as 'rather badly'
-    (§6.3: an exemplar of no module is left at x, so the reflexes act there next time) and c_j
-    is reset to 0 (ours; 0 = off, the paper's rules). With σ = 0 it is what ends a cycle the
-    modules would otherwise repeat forever; see docs/learner.md, "Stuck modules (`stuck_c`)"."""
+    """A penalty bringing c_j to stuck_c also leaves an exemplar of no module and resets c_j (0 = off)."""
     td_mode: str = "step"
-    """What one TD transition is (ours). 'step' (the chapter read literally): every decision,
-    δ = z + b_i − b_j even when the next situation is won by the same module, so a module that
-    spans k consecutive steps sees δ = z ≤ 0 on k − 1 of them and is penalised (c_j grows, d_j
-    shrinks) for merely continuing. 'module': a module's consecutive steps form one transition
-    — z accumulates while the next situation stays with j, and the learning step runs once,
-    with δ = Σz + b_i − b_j, when another module (or the reflexes) takes over or when a step
-    alone costs less than k_z (a collision or an emergency stop ends it at once); the goal replay
-    groups the path the same way. See docs/learner.md, "TD transitions"."""
+    """One TD transition: 'step' (every decision, the chapter) or 'module' (a module's consecutive steps)."""
     bridge_reflexes: bool = False
-    """What ends the TD transition of a network decision whose next situation no module wins
-    (ours; False = the chapter read literally: δ = z + b̂ at once, with b̂ the caller's
-    no-module estimate). True: the transition runs on through the reflex steps that follow,
-    their z added to it, until a module wins again; δ = Σz + b_i − b_j then (b_i = 0 if the goal
-    ends the trial first; a cut trial drops it). b̂ is the return of a clear straight run, so
-    read literally a move into unknown ground always looks good, however long the reflexes
-    then take to bring the robot back: a module and the reflexes can hand the robot to each
-    other forever, each of the module's steps rewarded (docs/learner.md, "Bridged transitions and anchored routes")."""
+    """A network step into unclassified ground is judged when a module wins again, over the reflex steps between."""
     replay_beta: float | None = None
-    """Critic rate of the goal replay (§6.4) (ours; None = eq. 6.5's asymmetric β, the chapter
-    read literally). With β = 0.75 up and 0.075 down, a replay barely lowers an optimistic b:
-    every b along a known path stays near the no-module estimate whatever the path cost, and
-    'the activated module with the best b' (k_exp) is then chosen by noise. A number uses that
-    rate for both signs in the replay, so b follows the return the successful trial actually got."""
+    """Critic rate of the goal replay for both signs of δ; None = eq. 6.5's β."""
     replay_runs: bool = False
-    """How the goal replay (§6.4) judges a module's prototype (ours; False = the chapter read
-    literally: pa_j may move towards α(t) when δ ≥ k_z, with b_j as the trial has left it).
-    True: each replayed transition is judged as the decision it was. With td_mode 'module' a
-    transition is a run of one module's consecutive steps, and their actions may differ (the
-    k_exp switch borrows a prototype only where the best-valued module is active); pa_j may then
-    move to the prototype nearest the circular mean of the run's actions — the way the module
-    actually drove the robot — instead of towards the run's first action. And the test δ ≥ k_z
-    compares the run's return with b_j as it was when the run began, not with the value the
-    trial's own TD steps have given it since: those steps judge the new way against a b the
-    old way earned, and can lift b_j above what the new way then returns, so the replay would
-    refuse the very action that made the trial short. b_j itself is still replayed with eq. 6.5's δ
-    (docs/learner.md, "Replayed runs")."""
+    """The replay judges a run of one module as the decision it was (b_j at its start, its mean action)."""
     settle_factor: float = 0.0
-    """When a trial reaches the goal with a total reinforcement of at least settle_factor · b̂₀
-    (b̂₀: the no-module estimate of the trial's first situation, the return of a clear straight
-    run), every module on its path *settles* (ours; 0 = never, the chapter read literally). A
-    settled module keeps its prototype and its width, and its exemplars stay where they are
-    (growth may still add new ones): no k_exp switch (c_j is reset to 0 and stays), no
-    exemplar tuning, no d, c or pa change on reward or penalty, and the goal replay leaves
-    its pa; only b_j keeps learning (eq. 6.5). Its first 'rather badly'
-    step unsettles it instead of leaving an exemplar of no module; the next one acts as §6.3
-    says. A route that reaches the goal well is thus kept as it is, while a blocked one is
-    still abandoned. Without it, a route found by the k_exp switch was lost again within a
-    few trials: the switch kept firing along it, tuning moved the winners' boundaries, and one
-    noisy step left an exemplar that handed control to the reflexes (docs/learner.md,
-    "Settled routes")."""
+    """A trial whose total reinforcement is ≥ settle_factor · b̂₀ settles its route's modules (0 = off)."""
     settle_anchor: float = 0.0
-    """When a trial settles its route (settle_factor), each of its network steps whose winner
-    was active below settle_anchor at the step's situation (its most active exemplar there)
-    gets a new exemplar of that module at that situation (ours; 0 = never). A step at the edge
-    of its winner's field is where the route is easiest to take away: the exemplar that growth
-    leaves at the next, unclassified, situation (as wide as its module) is nearer to it than the
-    winner's own exemplar, so from the next trial on it wins there too and turns the robot
-    early. Anchored, the route's winners keep their places (docs/learner.md, "Bridged transitions and anchored routes")."""
+    """A settling trial's network steps won below this activation get an exemplar of their winner (0 = off)."""
     settle_reclaim: bool = False
-    """When a trial settles its route (settle_factor), each exemplar of no module that one of its
-    own 'rather badly' steps left (§6.3) and that nothing has claimed since is given to the
-    module judged at that step, with that module's width (ours; False = never). Such a step is
-    a route a little worse than its b expected — often a b set by a trial along a slightly
-    different way — and, left as it is, its exemplar hands that place to the reflexes in the
-    next trial, which take the robot off the route the trial has just settled
-    (docs/learner.md, "Reclaimed steps")."""
+    """A settling trial gives the exemplars its 'rather badly' steps left to the modules judged there."""
     split_values: float = 0.0
-    """When a trial reaches the goal, a module that won two separate stretches of its path whose
-    returns to the goal differ by more than split_values is split before the replay (ours; 0 =
-    never): the exemplars that won the later stretch, and none of the earlier one's, found a
-    new module with the same prototype, width and b, and the replay judges that stretch as the
-    new module's. One module is one value (§5.1: b_j estimates the reinforcement to come from
-    its situations); growth's overlap test can join two places metres apart whose sensor
-    patterns are alike — the start and the clear stretch north of the desk, both "goal ahead,
-    nothing near" — and then the far place's large positive δ rewards the module every trial,
-    its c never grows and the k_exp switch never explores from the start (docs/learner.md,
-    "Split values")."""
+    """At the goal, split a module whose stretches of the path return values this far apart (0 = off)."""
     reflexes_after: int = 0
-    """From the reflexes_after-th decision of a trial on, the reflexes act at every step, whatever
-    the network knows (ours; 0 = never, the chapter read literally). Each such step is learned
-    as an unexperienced one (§6.1: growth makes its situation a new exemplar of the reflexes'
-    action; opportunity 'takeover'). The network can go round in circles — with σ = 0 nothing
-    breaks a cycle, and the undiscounted b's along it only sink — while the reflexes cannot be
-    trapped (SPEC §6): a trial the network has not finished in that many steps is finished by
-    them, and the next trial starts from their way out (docs/learner.md, "Reflex takeover")."""
+    """From this decision of a trial on, the reflexes act at every step (0 = never)."""
     veto_blocked: bool = False
-    """Whether a network move into a lane the sensors show blocked is vetoed (ours; False = the
-    chapter read literally, where the reflexes act only when no module knows the situation).
-    True: when an obstacle point sensed in the 40-vector lies in the rectangle one step along
-    the chosen action would sweep (the reflexes' lane test, teseo_bullet.task.reflexes, with
-    the Nomad's 0.23 m radius, the 0.25 m step and no margins), avoid collision subsumes the
-    network as it subsumes the other reflexes: the reflexes act, and the step is learned as an
-    unexperienced one (§6.1: growth makes the situation an exemplar of their action;
-    opportunity 'vetoed'). Needs the 40-vector (n_inputs = 40). Door posts between the beams
-    are still missed, but a post that a beam sees straight ahead is no longer driven into
-    (docs/learner.md, "Vetoed moves")."""
+    """A network move into a lane the 40-vector shows blocked goes to the reflexes (needs n_inputs = 40)."""
     defer_new_exemplars: bool = False
-    """Whether an exemplar that growth put into a module during the current trial waits for the
-    trial's end before it can win (ours; False = the chapter read literally). The 40-vector
-    does not depend on the robot's heading (the turret faces the goal), so where a reflex
-    path passes a place twice in different directions (into the office's dead end and back
-    out past the start), a memoryless copy of the first decision sends the robot round the
-    same loop again; deferred, the first trial is the reflexes' own, as in the paper, and a
-    trial's fresh copies are judged by the goal replay before they act. Exemplars of no
-    module (§6.3) act at once, as they hand control to the reflexes."""
+    """An exemplar growth put into a module this trial cannot win until the trial ends."""
+    # --- an open choice again (kept last: the field order is the saved configs' key order) ---
     angle_unit_deg: float = 22.5
-    """Unit (degrees) in which eqs. 6.7–6.8 measure l, μ and σ (ours). The chapter gives no unit;
-    in degrees the actor would move μ by ~0.03° per reward, so we use one prototype spacing."""
+    """Unit of l, μ and σ in eqs. 6.7–6.8, degrees (the chapter gives none)."""
 
     def __post_init__(self) -> None:
         def positive(name: str) -> None:
