@@ -51,7 +51,7 @@ class LearnerConfig:
     # --- choices the chapter leaves open (ours); docs/learner.md gives each its reason --------
     k_z: float = -0.5
     """'Within expectations' iff δ ≥ k_z, else 'rather badly' (§6.2, §6.3; negative)."""
-    sigma_per_c_deg: float = 7.5
+    sigma_per_c_deg: float = 1.0
     """σ of eq. 6.2 = sigma_per_c_deg · c_j, degrees ('proportional to c_j'); σ = 0: l = μ, no draw."""
     activation: str = "linear"
     """Exemplar activation: 'linear' a = max(0, 1 − r/d) or 'quadratic' a = max(0, 1 − (r/d)²)."""

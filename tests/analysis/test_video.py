@@ -13,7 +13,7 @@ from tests.experiments.conftest import run_cli
 iio = pytest.importorskip("imageio.v3")
 
 ROOT = Path(__file__).resolve().parents[2]
-SAMPLE = ROOT / "datasets" / "sample"  # 2 runs x 3 trials of 45 to 78 steps
+SAMPLE = ROOT / "datasets" / "sample"  # 2 runs x 3 trials of 58 to 234 steps
 
 
 def _steps(dataset: Path, run: int, trial: int) -> int:

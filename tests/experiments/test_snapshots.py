@@ -87,26 +87,30 @@ def _edit_steps(root: Path, run: int, column: str, row: int, delta: float) -> No
     (root / "manifest.json").write_text(json.dumps(m, indent=1))
 
 
-def _consuming_row(root: Path, run: int, trial: int, column: str) -> int:
-    """A row of ``trial`` whose ``column`` the learner's state depends on.
+def _consuming_step(root: Path, column: str) -> tuple[int, int, int]:
+    """(run, trial, row): a step of a trial after the first whose ``column`` the learner's state depends on.
 
     Not every recorded input changes the learner: b̂ matters only where no module classifies
     the situation, and z not at all on a 'badly' step (δ < k_z only shrinks the module). On a
     reflex step z always updates b_j (eq. 6.5); where growth founds a module, b̂ is its b.
+    The latest such trial of the latest run is taken, so the snapshots before it exist.
     """
-    steps = pq.read_table(root / steps_path(run), columns=["trial", "source", "n_modules"]).to_pandas()
-    rows = (steps["trial"] == trial) & (steps["source"] == "reflex")
-    if column == "b_estimate":
-        rows &= steps["n_modules"].diff().fillna(steps["n_modules"]) > 0
-    found = steps.index[rows]
-    assert len(found), f"no such step in run {run}, trial {trial}"
-    return int(found[len(found) // 2])
+    for run in reversed(range(SMALL_RUNS)):
+        steps = pq.read_table(root / steps_path(run), columns=["trial", "source", "n_modules"]).to_pandas()
+        founds = steps["n_modules"].diff().fillna(steps["n_modules"]) > 0
+        for trial in reversed(range(2, SMALL_TRIALS + 1)):
+            rows = (steps["trial"] == trial) & (steps["source"] == "reflex")
+            if column == "b_estimate":
+                rows &= founds
+            found = steps.index[rows]
+            if len(found):
+                return run, trial, int(found[len(found) // 2])
+    raise AssertionError(f"no step of the small dataset consumes {column!r} after trial 1")
 
 
 @pytest.mark.parametrize(("column", "delta"), [("reward", -0.125), ("b_estimate", 0.5)])
 def test_an_edited_input_fails_validate_naming_run_and_trial(column, delta, small_copy, capsys):
-    run, trial = 1, SMALL_TRIALS
-    row = _consuming_row(small_copy, run, trial, column)
+    run, trial, row = _consuming_step(small_copy, column)
     assert run_cli("validate", str(small_copy)) == 0
     capsys.readouterr()
     _edit_steps(small_copy, run, column, row, delta)
@@ -207,8 +211,8 @@ def test_a_replay_mismatch_says_whether_the_learner_code_differs(small_copy, cap
 
     m = json.loads((small_copy / "manifest.json").read_text())
     assert m["versions"][LEARNER_CODE_KEY] == learner_code_sha256()
-    run, trial = 1, SMALL_TRIALS
-    _edit_steps(small_copy, run, "reward", _consuming_row(small_copy, run, trial, "reward"), -0.125)
+    run, trial, row = _consuming_step(small_copy, "reward")
+    _edit_steps(small_copy, run, "reward", row, -0.125)
     with pytest.raises(DatasetError, match="altered after the dataset was written"):
         Dataset(small_copy).controller(run, trial)
     m = json.loads((small_copy / "manifest.json").read_text())
