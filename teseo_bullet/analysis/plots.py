@@ -269,3 +269,48 @@ def plot_phase_curves(summary: pd.DataFrame, metrics: Sequence[str] = ("total_re
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     return fig
+
+
+def plot_learning_by_world(trials: pd.DataFrame, shortest: Mapping[str, float], *, ncols: int = 5,
+                           target: float = 1.25) -> Figure:
+    """One panel per world (or seed) of ``teseo-bullet bench learning``: steps per trial over the
+    shortest path, each run thin, the mean over runs thick, on a log axis.
+
+    ``trials`` has ``label``, ``run``, ``trial``, ``steps`` and ``reached`` (the rows of
+    ``bench learning --csv``); ``shortest`` maps each label to its shortest path in steps. The
+    dashed line is ``target`` × the shortest path; a cross marks a trial that missed the goal.
+    """
+    labels = list(dict.fromkeys(trials["label"]))
+    missing = [lab for lab in labels if lab not in shortest]
+    if missing:
+        raise ValueError(f"no shortest path given for {missing[0]!r}")
+    ncols = max(1, min(ncols, len(labels)))
+    nrows = max(1, -(-len(labels) // ncols))
+    fig = Figure(figsize=(2.6 * ncols, 2.1 * nrows + 0.4), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False)).ravel()
+    for ax, label in zip(axes, labels):
+        rows = trials[trials["label"] == label]
+        best = float(shortest[label])
+        ratio = rows.assign(r=rows["steps"] / best)
+        for _, run in ratio.groupby("run"):
+            run = run.sort_values("trial")
+            ax.plot(run["trial"], run["r"], color=NETWORK_COLOUR, lw=0.6, alpha=0.35)
+            miss = run[~run["reached"].astype(bool)]
+            ax.plot(miss["trial"], miss["r"], "x", color=COLLISION_COLOUR, ms=3, alpha=0.7)
+        mean = ratio.groupby("trial")["r"].mean()
+        ax.plot(mean.index, mean.to_numpy(), color=NETWORK_COLOUR, lw=2)
+        ax.axhline(1.0, color="black", lw=0.8)
+        ax.axhline(target, color=PAPER_COLOUR, lw=0.9, ls="--")
+        reached = int(rows["reached"].astype(bool).sum())
+        ax.set_title(f"{label}: {reached}/{len(rows)} reached, shortest {best:.0f}", fontsize=8)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    for ax in axes[len(labels):]:
+        ax.set_visible(False)
+    for ax in axes[::ncols]:
+        ax.set_ylabel("steps / shortest")
+    for ax in axes[max(0, len(labels) - ncols):len(labels)]:
+        ax.set_xlabel("trial")
+    axes[0].set_ylim(0.8, 12)
+    return fig

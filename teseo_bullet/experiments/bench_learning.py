@@ -177,6 +177,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="runs per generated office, with the first seed of --seeds (or 0) (default: 5)")
     parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes (default: 2)")
     parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per trial to this CSV file")
+    parser.add_argument("--plot", default=None, metavar="FILE",
+                        help="also draw each seed's and each generated office's steps per trial over its shortest "
+                             "path (.png, .pdf or .svg)")
 
 
 def _seeds(text: str) -> list[int]:
@@ -211,6 +214,7 @@ def main(args: argparse.Namespace) -> int:
                          ("workers", 1, 64), ("first", 0, 2**31 - 1)):
         checks.integer(f"--{name}", getattr(args, name.replace("-", "_")), lo, hi)
     csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
+    plot = checks.new_file("--plot", args.plot, PLOT_SUFFIXES) if args.plot else None
     env, learner = configured(args)
     load_world(args.world)
     generated = [f"gen:{s}" for s in range(args.first, args.first + args.generated)]
@@ -280,4 +284,68 @@ def main(args: argparse.Namespace) -> int:
         pd.DataFrame(rows).to_csv(tmp, index=False)
         tmp.replace(csv)
         print(f"  wrote {csv}")
+    if plot is not None:
+        import pandas as pd
+
+        shortest_by_label = {f"seed {s}": shortest_steps(args.world, step_m) for s in seeds}
+        shortest_by_label.update({w: shortest_steps(w, step_m) for w in generated})
+        save_plot(pd.DataFrame(rows), shortest_by_label, plot)
+        print(f"  wrote {plot}")
     return 0
+
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def save_plot(trials: Any, shortest_by_label: dict[str, float], path: Any) -> None:
+    """Draw :func:`~teseo_bullet.analysis.plots.plot_learning_by_world` into ``path``, whole or not at all."""
+    from teseo_bullet.analysis.plots import plot_learning_by_world
+
+    fig = plot_learning_by_world(trials, shortest_by_label)
+    tmp = path.with_name(path.name + ".tmp")
+    fig.savefig(tmp, format=path.suffix[1:], dpi=110)
+    tmp.replace(path)
+
+
+CSV_COLUMNS = ("label", "run", "trial", "steps", "reached", "world")
+
+
+def read_trials_csv(path: Any) -> Any:
+    """The rows of a ``bench learning --csv`` file as a DataFrame; a missing or malformed file
+    raises ``ConfigError`` naming it."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    from teseo_bullet.errors import ConfigError
+
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{str(p)!r}: no such file")
+    try:
+        trials = pd.read_csv(p)
+    except (ValueError, UnicodeDecodeError, pd.errors.ParserError) as exc:
+        raise ConfigError(f"{str(p)!r}: not a CSV file ({str(exc).splitlines()[0]})") from None
+    missing = [c for c in CSV_COLUMNS if c not in trials.columns]
+    if missing:
+        raise ConfigError(f"{str(p)!r}: no column {missing[0]!r} (a 'bench learning --csv' file has "
+                          f"{', '.join(CSV_COLUMNS)})")
+    if trials.empty:
+        raise ConfigError(f"{str(p)!r}: no rows")
+    for column in ("run", "trial", "steps"):
+        if not pd.api.types.is_integer_dtype(trials[column]) or (trials[column] < 0).any():
+            raise ConfigError(f"{str(p)!r}: column {column!r} must hold integers ≥ 0")
+    if not trials["reached"].isin([True, False]).all():
+        raise ConfigError(f"{str(p)!r}: column 'reached' must hold True or False")
+    trials["label"] = trials["label"].astype(str)
+    return trials
+
+
+def shortest_for_rows(trials: Any, step_m: float = 0.25) -> dict[str, float]:
+    """Each label's shortest path in steps, for the rows of a ``--csv`` file: a generated office's
+    label is its world (``gen:N``); a seed's label names its world in the ``world`` column."""
+    out: dict[str, float] = {}
+    for label, rows in trials.groupby("label", sort=False):
+        world = label if str(label).startswith("gen:") else str(rows["world"].iloc[0])
+        out[str(label)] = shortest_steps(world, step_m)
+    return out

@@ -16,6 +16,7 @@ from teseo_bullet.errors import ConfigError
 ACTIVATIONS = ("linear", "quadratic")
 OVERLAP_TESTS = ("spheres", "centre")
 TD_MODES = ("step", "module")
+SIGMA_READINGS = ("std", "variance")
 
 
 @dataclass(frozen=True)
@@ -93,9 +94,11 @@ class LearnerConfig:
     """A network move into a lane the 40-vector shows blocked goes to the reflexes (needs n_inputs = 40)."""
     defer_new_exemplars: bool = False
     """An exemplar growth put into a module this trial cannot win until the trial ends."""
-    # --- an open choice again (kept last: the field order is the saved configs' key order) ---
+    # --- open choices again (kept last: the field order is the saved configs' key order) ---
     angle_unit_deg: float = 22.5
     """Unit of l, μ and σ in eqs. 6.7–6.8, degrees (the chapter gives none)."""
+    sigma_reading: str = "std"
+    """What is proportional to c_j: 'std' σ = sigma_per_c_deg · c_j, or 'variance' σ² ∝ c_j (σ = sigma_per_c_deg · √c_j)."""
 
     def __post_init__(self) -> None:
         def positive(name: str) -> None:
@@ -149,6 +152,9 @@ class LearnerConfig:
                 f"learner config: growth_overlap must be one of {OVERLAP_TESTS}, got {self.growth_overlap!r}")
         if self.replay_beta is not None:
             rate("replay_beta")
+        if self.sigma_reading not in SIGMA_READINGS:
+            raise ConfigError(
+                f"learner config: sigma_reading must be one of {SIGMA_READINGS}, got {self.sigma_reading!r}")
         if self.td_mode not in TD_MODES:
             raise ConfigError(f"learner config: td_mode must be one of {TD_MODES}, got {self.td_mode!r}")
         if not (isinstance(self.settle_anchor, (int, float)) and not isinstance(self.settle_anchor, bool)
@@ -170,6 +176,12 @@ class LearnerConfig:
     def d_cap(self) -> float:
         """The width d_j never grows beyond (``d_max``, or 1.5 k_d when it is None)."""
         return 1.5 * self.k_d if self.d_max is None else float(self.d_max)
+
+    def sigma_of(self, c: int) -> float:
+        """σ of eq. 6.2, degrees, for a module used c times without improving."""
+        if self.sigma_reading == "variance":
+            return self.sigma_per_c_deg * math.sqrt(c)
+        return self.sigma_per_c_deg * float(c)
 
     @property
     def u_radius(self) -> float:

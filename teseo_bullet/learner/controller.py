@@ -435,7 +435,7 @@ class Controller:
             pa_idx = int(self._pa[best])
         pa_deg = wrap_deg(pa_idx * cfg.direction_step_deg)
         mu = float(self._weights[members] @ a_j)                       # eq. 6.1
-        sigma = cfg.sigma_per_c_deg * float(self._c[j])                # σ ∝ c_j
+        sigma = cfg.sigma_of(int(self._c[j]))                           # σ (or σ²) ∝ c_j
         l = mu + sigma * float(self._rng.standard_normal()) if sigma > 0.0 else mu   # eq. 6.2
         s = min(max(l, -cfg.s_max_deg), cfg.s_max_deg)                 # eq. 6.3
         action = wrap_deg(pa_deg + s)

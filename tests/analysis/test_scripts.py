@@ -31,7 +31,7 @@ def _run(monkeypatch, script: str, *argv: str) -> int:
 
 
 def test_every_script_is_tested():
-    assert sorted(p.stem for p in SCRIPTS.glob("*.py")) == sorted([*FIGURE_SCRIPTS, "table1"])
+    assert sorted(p.stem for p in SCRIPTS.glob("*.py")) == sorted([*FIGURE_SCRIPTS, "table1", "learning_by_world"])
 
 
 @pytest.mark.parametrize("script", FIGURE_SCRIPTS)
@@ -58,3 +58,19 @@ def test_scripts_report_bad_input_in_one_line(monkeypatch, tmp_path, dataset, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no trial [99]" in err[0]
     assert _run(monkeypatch, "table1", str(tmp_path)) == 2
+
+
+def test_learning_by_world_draws_bench_learning_rows(monkeypatch, tmp_path, capsys):
+    # two runs in gen:3 (a label that is its world); the shortest path comes from the planner
+    lines = ["label,run,trial,steps,reached,total_reinforcement,world"]
+    lines += [f"gen:3,{r},{t},{40 - t + r},{t != 2},-9.0,gen-3" for r in (0, 1) for t in (1, 2, 3)]
+    csv = tmp_path / "trials.csv"
+    csv.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "worlds.png"
+    assert _run(monkeypatch, "learning_by_world", str(csv), "--out", str(out)) == 0
+    assert out.read_bytes().startswith(b"\x89PNG") and out.stat().st_size > 5000
+    assert capsys.readouterr().out.strip() == f"wrote {out}"
+    assert _run(monkeypatch, "learning_by_world", str(csv), "--out", str(tmp_path / "w.gif")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "expected a .png or .pdf or .svg file name" in err[0]
+    assert not (tmp_path / "w.gif").exists()

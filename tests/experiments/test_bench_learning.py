@@ -104,3 +104,69 @@ def test_run_records_the_overridden_learner_in_its_manifest(tmp_path, monkeypatc
     config = json.loads((tmp_path / "ds" / "manifest.json").read_text())["config"]
     assert config["learner"]["k_z"] == -1.25
     assert config["env"]["reinforcement"]["clearance_m"] == 0.35
+
+
+def test_the_per_world_plot_has_one_panel_per_label_and_marks_missed_trials():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+
+    from teseo_bullet.analysis.plots import plot_learning_by_world
+
+    table = pd.DataFrame(rows([LEARNS, FLAT]) + [dict(r, label="gen:7", reached=r["trial"] != 3)
+                                                 for r in rows([FLAT])])
+    fig = plot_learning_by_world(table, {"seed 0": 40.0, "gen:7": 30.0}, ncols=5)
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in shown] == ["seed 0: 30/30 reached, shortest 40",
+                                                "gen:7: 14/15 reached, shortest 30"]
+    # the mean line of seed 0 is the two runs' mean ratio; gen:7's cross is trial 3 at 60 / 30
+    mean = shown[0].lines[4]
+    assert list(mean.get_ydata()[:2]) == [60 / 40, (56 + 60) / 2 / 40]
+    crosses = [ln for ln in shown[1].lines if ln.get_marker() == "x"]
+    assert [list(ln.get_xdata()) for ln in crosses] == [[3]] and list(crosses[0].get_ydata()) == [2.0]
+    with pytest.raises(ValueError, match="gen:7"):
+        plot_learning_by_world(table, {"seed 0": 40.0})
+
+
+def test_the_csv_reader_names_what_is_wrong(tmp_path):
+    import pandas as pd
+
+    from teseo_bullet.experiments.bench_learning import read_trials_csv
+
+    good = tmp_path / "t.csv"
+    pd.DataFrame(rows([LEARNS])).to_csv(good, index=False)
+    assert len(read_trials_csv(good)) == 15
+    with pytest.raises(ConfigError, match="no such file"):
+        read_trials_csv(tmp_path / "none.csv")
+    pd.DataFrame(rows([LEARNS])).drop(columns="steps").to_csv(tmp_path / "a.csv", index=False)
+    with pytest.raises(ConfigError, match="no column 'steps'"):
+        read_trials_csv(tmp_path / "a.csv")
+    pd.DataFrame(rows([LEARNS])).assign(steps=1.5).to_csv(tmp_path / "b.csv", index=False)
+    with pytest.raises(ConfigError, match="'steps' must hold integers"):
+        read_trials_csv(tmp_path / "b.csv")
+    pd.DataFrame(rows([LEARNS])).assign(reached="maybe").to_csv(tmp_path / "c.csv", index=False)
+    with pytest.raises(ConfigError, match="'reached' must hold True or False"):
+        read_trials_csv(tmp_path / "c.csv")
+
+
+def test_bench_learning_refuses_a_bad_plot_name_before_running(tmp_path, capsys):
+    from teseo_bullet.cli import main
+
+    assert main(["bench", "learning", "--plot", str(tmp_path / "curves.jpg")]) == 2
+    assert "--plot: expected a .png or .pdf or .svg file name" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bench_learning_writes_its_rows_and_their_plot(tmp_path, capsys):
+    from teseo_bullet.cli import main
+    from teseo_bullet.experiments.bench_learning import read_trials_csv
+
+    csv, png = tmp_path / "t.csv", tmp_path / "p.png"
+    assert main(["bench", "learning", "--seeds", "0", "--runs", "1", "--trials", "1", "--generated", "1",
+                 "--world-runs", "1", "--workers", "1", "--csv", str(csv), "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert f"wrote {csv}" in out and f"wrote {png}" in out
+    assert list(read_trials_csv(csv)["label"]) == ["seed 0", "gen:1000"]
+    assert png.read_bytes().startswith(b"\x89PNG")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.png", "t.csv"]

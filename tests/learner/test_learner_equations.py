@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -164,4 +163,13 @@ def test_sigma_grows_with_c():
     for c in (1, 2, 4):
         ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[c], pa_deg=[0.0], sigma_per_c_deg=7.5)
         assert ctl.decide([0.0, 0.0], 0.0, None, -1.0).sigma == 7.5 * c
-    assert math.isclose(7.5 * 2, 15.0)
+
+
+def test_variance_reading_makes_sigma_squared_proportional_to_c():
+    # sigma_reading 'variance': σ² = 16 c, so σ = 4, 8, 12 for c = 1, 4, 9; l = μ + σ · N(0, 1).
+    for c, sigma in ((1, 4.0), (4, 8.0), (9, 12.0)):
+        ctl = build([[0.0, 0.0]], [0], [5.0], b=[-1.0], d=[0.4], c=[c], pa_deg=[0.0], sigma_per_c_deg=4.0,
+                    sigma_reading="variance")
+        step = ctl.decide([0.0, 0.0], 0.0, None, -1.0)
+        assert step.sigma == sigma
+        assert step.l == 5.0 + sigma * first_normal()
