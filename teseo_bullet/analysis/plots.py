@@ -272,13 +272,14 @@ def plot_phase_curves(summary: pd.DataFrame, metrics: Sequence[str] = ("total_re
 
 
 def plot_learning_by_world(trials: pd.DataFrame, shortest: Mapping[str, float], *, ncols: int = 5,
-                           target: float = 1.25) -> Figure:
+                           target: float = 1.25, reflexes: Mapping[str, float] | None = None) -> Figure:
     """One panel per world (or seed) of ``teseo-bullet bench learning``: steps per trial over the
     shortest path, each run thin, the mean over runs thick, on a log axis.
 
     ``trials`` has ``label``, ``run``, ``trial``, ``steps`` and ``reached`` (the rows of
     ``bench learning --csv``); ``shortest`` maps each label to its shortest path in steps. The
-    dashed line is ``target`` × the shortest path; a cross marks a trial that missed the goal.
+    dashed line is ``target`` × the shortest path; a cross marks a trial that missed the goal;
+    ``reflexes`` (label → steps), if given, draws the reflexes' own trial as a dotted line.
     """
     labels = list(dict.fromkeys(trials["label"]))
     missing = [lab for lab in labels if lab not in shortest]
@@ -301,6 +302,8 @@ def plot_learning_by_world(trials: pd.DataFrame, shortest: Mapping[str, float], 
         ax.plot(mean.index, mean.to_numpy(), color=NETWORK_COLOUR, lw=2)
         ax.axhline(1.0, color="black", lw=0.8)
         ax.axhline(target, color=PAPER_COLOUR, lw=0.9, ls="--")
+        if reflexes is not None and label in reflexes:
+            ax.axhline(float(reflexes[label]) / best, color=REFLEX_COLOUR, lw=1.2, ls=":")
         reached = int(rows["reached"].astype(bool).sum())
         ax.set_title(f"{label}: {reached}/{len(rows)} reached, shortest {best:.0f}", fontsize=8)
         ax.set_yscale("log")
@@ -313,4 +316,8 @@ def plot_learning_by_world(trials: pd.DataFrame, shortest: Mapping[str, float], 
     for ax in axes[max(0, len(labels) - ncols):len(labels)]:
         ax.set_xlabel("trial")
     axes[0].set_ylim(0.8, 12)
+    key = "runs thin, their mean thick; black: the shortest path; dashed: " + f"{target:g} × it"
+    if reflexes is not None:
+        key += "; dotted: the reflexes alone"
+    fig.suptitle(key, fontsize=8)
     return fig

@@ -64,6 +64,21 @@ def shortest_steps(world_name: str, step_m: float) -> float:
     return shortest_path(world, world.start, world.goal).length / step_m
 
 
+def reflex_trial(job: tuple[str, Any, int]) -> tuple[int, bool]:
+    """(steps, reached) of the reflexes alone from ``world``'s start (noise seed 0), with the
+    learner's env config: what trial 1 would be if the network never acted."""
+    from teseo_bullet.envs.cli import run_trial
+    from teseo_bullet.envs.office import OfficeEnv
+
+    world, env_config, max_steps = job
+    env = OfficeEnv(world=world, config=env_config)
+    try:
+        rec = run_trial(env, seed=0, max_steps=max_steps, random_start=False)
+    finally:
+        env.close()
+    return int(rec["steps"]), bool(rec["reached"])
+
+
 def run_tasks(tasks: list[Task], workers: int, progress: bool = True) -> list[dict[str, Any]]:
     """Every task's trial rows, in task order, on ``workers`` processes (1: in this process)."""
     from teseo_bullet.bench import ordered_map
@@ -237,6 +252,13 @@ def main(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     rows = run_tasks(tasks, args.workers)
+    from teseo_bullet.bench import ordered_map
+
+    reflex_worlds = ([args.world] if seeds else []) + generated
+    max_steps = tasks[0].tree.experiment.max_steps
+    reflexes = dict(zip(reflex_worlds, ordered_map(reflex_trial, [(w, env, max_steps) for w in reflex_worlds],
+                                                   args.workers, desc="reflex trials", unit="trial",
+                                                   progress=False)))
     wall = time.perf_counter() - t0
     by_label: dict[str, list[dict[str, Any]]] = {}
     for row in rows:
@@ -252,7 +274,9 @@ def main(args: argparse.Namespace) -> int:
         shortest = shortest_steps(args.world, step_m)
         figures = {s: office_figures(by_label[f"seed {s}"], shortest) for s in seeds}
         checks_by_seed = {s: office_checks(f) for s, f in figures.items()}
-        print(f"\n{args.world}: {args.runs} runs × {args.trials} trials per seed; shortest path {shortest:.1f} steps")
+        r_steps, r_reached = reflexes[args.world]
+        print(f"\n{args.world}: {args.runs} runs × {args.trials} trials per seed; shortest path {shortest:.1f} steps; "
+              f"the reflexes alone {r_steps} steps{'' if r_reached else ' (goal not reached)'}")
         head = f"  {'target':46s} {'wanted':>16s}" + "".join(f" {'seed ' + str(s):>16s}" for s in seeds)
         print(head)
         for i, (target, wanted, _, _) in enumerate(checks_by_seed[seeds[0]]):
@@ -269,10 +293,14 @@ def main(args: argparse.Namespace) -> int:
         learned = sum(f["learned"] for f in worlds.values())
         print(f"\ngenerated offices gen:{args.first}–gen:{args.first + args.generated - 1}: "
               f"{args.world_runs} runs × {args.trials} trials each (seed {world_seed})")
-        print(f"  {'world':12s} {'reached':>9s} {'shortest':>9s} {'trial 1':>8s} {'10–15':>7s}  learned")
+        print(f"  {'world':12s} {'reached':>9s} {'shortest':>9s} {'reflexes':>9s} {'trial 1':>8s} {'10–15':>7s}  learned")
         for w, f in worlds.items():
-            print(f"  {w:12s} {f['reached']:>4d}/{f['total']:<4d} {f['shortest']:9.1f} {f['steps_1']:8.1f} "
+            r_steps, r_reached = reflexes[w]
+            print(f"  {w:12s} {f['reached']:>4d}/{f['total']:<4d} {f['shortest']:9.1f} "
+                  f"{str(r_steps) + ('' if r_reached else '*'):>9s} {f['steps_1']:8.1f} "
                   f"{f['steps_late']:7.1f}  {'yes' if f['learned'] else 'no'}")
+        if not all(reflexes[w][1] for w in generated):
+            print("  * the reflexes alone did not reach the goal")
         ok_r, ok_l = reached >= 0.95 * total, learned >= 0.70 * len(worlds)
         print(f"  trials reaching the goal   ≥ 95 %   {reached}/{total} ({reached / total:.1%}) {'✓' if ok_r else '✗'}")
         print(f"  worlds that learned        ≥ 70 %   {learned}/{len(worlds)} ({learned / len(worlds):.0%}) "
@@ -289,7 +317,9 @@ def main(args: argparse.Namespace) -> int:
 
         shortest_by_label = {f"seed {s}": shortest_steps(args.world, step_m) for s in seeds}
         shortest_by_label.update({w: shortest_steps(w, step_m) for w in generated})
-        save_plot(pd.DataFrame(rows), shortest_by_label, plot)
+        own = {f"seed {s}": reflexes[args.world][0] for s in seeds}
+        own.update({w: reflexes[w][0] for w in generated})
+        save_plot(pd.DataFrame(rows), shortest_by_label, plot, own)
         print(f"  wrote {plot}")
     return 0
 
@@ -297,11 +327,12 @@ def main(args: argparse.Namespace) -> int:
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def save_plot(trials: Any, shortest_by_label: dict[str, float], path: Any) -> None:
+def save_plot(trials: Any, shortest_by_label: dict[str, float], path: Any,
+              reflexes: dict[str, float] | None = None) -> None:
     """Draw :func:`~teseo_bullet.analysis.plots.plot_learning_by_world` into ``path``, whole or not at all."""
     from teseo_bullet.analysis.plots import plot_learning_by_world
 
-    fig = plot_learning_by_world(trials, shortest_by_label)
+    fig = plot_learning_by_world(trials, shortest_by_label, reflexes=reflexes)
     tmp = path.with_name(path.name + ".tmp")
     fig.savefig(tmp, format=path.suffix[1:], dpi=110)
     tmp.replace(path)

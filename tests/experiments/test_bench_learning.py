@@ -127,6 +127,10 @@ def test_the_per_world_plot_has_one_panel_per_label_and_marks_missed_trials():
     assert [list(ln.get_xdata()) for ln in crosses] == [[3]] and list(crosses[0].get_ydata()) == [2.0]
     with pytest.raises(ValueError, match="gen:7"):
         plot_learning_by_world(table, {"seed 0": 40.0})
+    # the reflexes' own trial: a dotted line at its steps over the shortest path, where given
+    fig = plot_learning_by_world(table, {"seed 0": 40.0, "gen:7": 30.0}, reflexes={"gen:7": 45})
+    dotted = [[ln for ln in ax.lines if ln.get_linestyle() == ":"] for ax in fig.axes if ax.get_visible()]
+    assert [len(d) for d in dotted] == [0, 1] and list(dotted[1][0].get_ydata()) == [1.5, 1.5]
 
 
 def test_the_csv_reader_names_what_is_wrong(tmp_path):
@@ -167,6 +171,8 @@ def test_bench_learning_writes_its_rows_and_their_plot(tmp_path, capsys):
                  "--world-runs", "1", "--workers", "1", "--csv", str(csv), "--plot", str(png)]) == 0
     out = capsys.readouterr().out
     assert f"wrote {csv}" in out and f"wrote {png}" in out
+    assert "shortest path 41.4 steps; the reflexes alone" in out
+    assert [ln.split()[3] for ln in out.splitlines() if ln.strip().startswith("gen:1000")][0].isdigit()
     assert list(read_trials_csv(csv)["label"]) == ["seed 0", "gen:1000"]
     assert png.read_bytes().startswith(b"\x89PNG")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.png", "t.csv"]
