@@ -30,6 +30,9 @@ from typing import Any
 
 #: the paper's Table 1 means (teseo_bullet.paper.PAPER_TABLE1) and the tolerance the targets allow
 TABLE1_TOLERANCE = 0.35
+#: what ``--plot`` writes, and the columns a ``--csv`` file must have to be redrawn
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+CSV_COLUMNS = ("label", "run", "trial", "steps", "reached", "world")
 
 
 @dataclass(frozen=True)
@@ -264,6 +267,9 @@ def main(args: argparse.Namespace) -> int:
     for row in rows:
         by_label.setdefault(row["label"], []).append(row)
     step_m = env.step_m
+    shortest = shortest_steps(args.world, step_m) if seeds else math.nan
+    shortest_by_label = {f"seed {s}": shortest for s in seeds}  # one planner call per world
+    shortest_by_label.update({w: shortest_steps(w, step_m) for w in generated})
 
     sets = [f"--learner-set {s}" for s in args.learner_set or []] + [f"--env-set {s}" for s in args.env_set or []]
     print(f"teseo-bullet bench learning: learner {args.learner}{' ' + ' '.join(sets) if sets else ''}; "
@@ -271,7 +277,6 @@ def main(args: argparse.Namespace) -> int:
     print(f"  machine  {cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
           f"pybullet {pybullet_version()}")
     if seeds:
-        shortest = shortest_steps(args.world, step_m)
         figures = {s: office_figures(by_label[f"seed {s}"], shortest) for s in seeds}
         checks_by_seed = {s: office_checks(f) for s, f in figures.items()}
         r_steps, r_reached = reflexes[args.world]
@@ -287,7 +292,7 @@ def main(args: argparse.Namespace) -> int:
         held = sum(c[3] for s in seeds for c in checks_by_seed[s])
         print(f"  targets held: {held}/{sum(len(c) for c in checks_by_seed.values())}")
     if generated:
-        worlds = {w: world_figures(by_label[w], shortest_steps(w, step_m)) for w in generated}
+        worlds = {w: world_figures(by_label[w], shortest_by_label[w]) for w in generated}
         reached = sum(f["reached"] for f in worlds.values())
         total = sum(f["total"] for f in worlds.values())
         learned = sum(f["learned"] for f in worlds.values())
@@ -315,16 +320,12 @@ def main(args: argparse.Namespace) -> int:
     if plot is not None:
         import pandas as pd
 
-        shortest_by_label = {f"seed {s}": shortest_steps(args.world, step_m) for s in seeds}
-        shortest_by_label.update({w: shortest_steps(w, step_m) for w in generated})
         own = {f"seed {s}": reflexes[args.world][0] for s in seeds}
         own.update({w: reflexes[w][0] for w in generated})
         save_plot(pd.DataFrame(rows), shortest_by_label, plot, own)
         print(f"  wrote {plot}")
     return 0
 
-
-PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def save_plot(trials: Any, shortest_by_label: dict[str, float], path: Any,
@@ -337,8 +338,6 @@ def save_plot(trials: Any, shortest_by_label: dict[str, float], path: Any,
     fig.savefig(tmp, format=path.suffix[1:], dpi=110)
     tmp.replace(path)
 
-
-CSV_COLUMNS = ("label", "run", "trial", "steps", "reached", "world")
 
 
 def read_trials_csv(path: Any) -> Any:

@@ -53,7 +53,7 @@ class LearnerConfig:
     k_z: float = -0.5
     """'Within expectations' iff δ ≥ k_z, else 'rather badly' (§6.2, §6.3; negative)."""
     sigma_per_c_deg: float = 1.0
-    """σ of eq. 6.2 = sigma_per_c_deg · c_j, degrees ('proportional to c_j'); σ = 0: l = μ, no draw."""
+    """κ of eq. 6.2's σ, degrees: σ = κ · c_j ('proportional to c_j', see sigma_reading); σ = 0: l = μ, no draw."""
     activation: str = "linear"
     """Exemplar activation: 'linear' a = max(0, 1 − r/d) or 'quadratic' a = max(0, 1 − (r/d)²)."""
     growth_overlap: str = "spheres"
@@ -98,7 +98,7 @@ class LearnerConfig:
     angle_unit_deg: float = 22.5
     """Unit of l, μ and σ in eqs. 6.7–6.8, degrees (the chapter gives none)."""
     sigma_reading: str = "std"
-    """What is proportional to c_j: 'std' σ = sigma_per_c_deg · c_j, or 'variance' σ² ∝ c_j (σ = sigma_per_c_deg · √c_j)."""
+    """What is proportional to c_j: 'std' σ = κ · c_j, or 'variance' σ² ∝ c_j (σ = κ · √c_j); κ = sigma_per_c_deg."""
 
     def __post_init__(self) -> None:
         def positive(name: str) -> None:

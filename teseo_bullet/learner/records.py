@@ -24,7 +24,7 @@ class Decision:
     mu: float
     """μ of eq. 6.1, degrees."""
     sigma: float
-    """σ of eq. 6.2, degrees (σ = sigma_per_c_deg · c_j)."""
+    """σ of eq. 6.2, degrees (``LearnerConfig.sigma_of(c_j)``)."""
     l: float
     """l ~ N(μ, σ) of eq. 6.2, degrees."""
     module: int
