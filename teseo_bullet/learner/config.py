@@ -17,6 +17,7 @@ ACTIVATIONS = ("linear", "quadratic")
 OVERLAP_TESTS = ("spheres", "centre")
 TD_MODES = ("step", "module")
 SIGMA_READINGS = ("std", "variance")
+METRICS = ("euclidean", "squared", "l1")
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,8 @@ class LearnerConfig:
     """Unit of l, μ and σ in eqs. 6.7–6.8, degrees (the chapter gives none)."""
     sigma_reading: str = "std"
     """What is proportional to c_j: 'std' σ = κ · c_j, or 'variance' σ² ∝ c_j (σ = κ · √c_j); κ = sigma_per_c_deg."""
+    metric: str = "euclidean"
+    """The distance r of x from an exemplar's centre that d bounds: 'euclidean' ‖x − v‖, 'squared' ‖x − v‖², or 'l1' Σ|x − v|."""
 
     def __post_init__(self) -> None:
         def positive(name: str) -> None:
@@ -155,6 +158,8 @@ class LearnerConfig:
         if self.sigma_reading not in SIGMA_READINGS:
             raise ConfigError(
                 f"learner config: sigma_reading must be one of {SIGMA_READINGS}, got {self.sigma_reading!r}")
+        if self.metric not in METRICS:
+            raise ConfigError(f"learner config: metric must be one of {METRICS}, got {self.metric!r}")
         if self.td_mode not in TD_MODES:
             raise ConfigError(f"learner config: td_mode must be one of {TD_MODES}, got {self.td_mode!r}")
         if not (isinstance(self.settle_anchor, (int, float)) and not isinstance(self.settle_anchor, bool)

@@ -304,26 +304,49 @@ class Controller:
         return arr
 
     def _near(self, x: np.ndarray, extra: float) -> tuple[np.ndarray, np.ndarray]:
-        """Exemplars with ‖x − v‖ < radius + extra, with their exact distances (index order)."""
+        """Exemplars within reach of x (``_reach(radius, extra)``), with their exact distances r
+        in the configured metric (index order)."""
         n = self._n_e
         if n == 0:
             return np.empty(0, dtype=np.int64), np.empty(0)
         if n <= _DIRECT_MAX:
             # Few exemplars: exact distances to all of them cost less than screening. Those
-            # beyond radius + extra are harmless: their activation is 0 and growth's overlap
-            # test rejects them by the same bound.
-            diff = self._centres[:n] - x
-            diff *= diff
-            return _ARANGE[:n], np.sqrt(np.add.reduce(diff, axis=1))
+            # beyond reach are harmless: their activation is 0 and growth's overlap test
+            # rejects them by the same bound.
+            return _ARANGE[:n], self._distances(self._centres[:n], x)
         approx = self._centres[:n] @ x
         approx *= -2.0
         approx += self._sqnorm[:n]
         approx += float(x @ x)
-        limit = self._radius[:n] + extra if extra else self._radius[:n]
-        cand = (approx < limit * limit + _SCREEN_SLACK).nonzero()[0]
-        diff = self._centres[cand] - x
+        cand = (approx < self._screen_bound(self._radius[:n], extra) + _SCREEN_SLACK).nonzero()[0]
+        return cand, self._distances(self._centres[cand], x)
+
+    def _distances(self, centres: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """r of x from each row of centres: ‖x − v‖ ('euclidean'), ‖x − v‖² ('squared'), Σ|x − v| ('l1')."""
+        diff = centres - x
+        metric = self._config.metric
+        if metric == "l1":
+            np.abs(diff, out=diff)
+            return np.add.reduce(diff, axis=1)
         diff *= diff
-        return cand, np.sqrt(np.add.reduce(diff, axis=1))
+        if metric == "squared":
+            return np.add.reduce(diff, axis=1)
+        return np.sqrt(np.add.reduce(diff, axis=1))
+
+    def _reach(self, radius: Any, extra: Any) -> Any:
+        """The largest r at which a field of width ``radius`` meets one of width ``extra`` centred
+        at x (``extra`` = 0: the field itself). For a metric, radius + extra; for the squared
+        reading, whose fields are Euclidean balls of radius √d, (√radius + √extra)²."""
+        if self._config.metric == "squared":
+            return (np.sqrt(radius) + math.sqrt(extra)) ** 2 if extra else radius
+        return radius + extra if extra else radius
+
+    def _screen_bound(self, radius: np.ndarray, extra: float) -> np.ndarray:
+        """Bound on the squared Euclidean distance that keeps every exemplar within reach."""
+        reach = self._reach(radius, extra)
+        if self._config.metric == "squared":
+            return reach
+        return reach * reach   # l1: Σ|x − v| < reach implies ‖x − v‖² < reach²
 
     def _activation(self, dist: np.ndarray, radius: np.ndarray) -> np.ndarray:
         """a = max(0, 1 − r/d) (linear) or max(0, 1 − (r/d)²): 1 at the centre, 0 outside."""
@@ -352,9 +375,7 @@ class Controller:
         dist = self._dist_cache
         m = dist.shape[0]
         if m < n:  # exemplars added since (by learn: an e_u): their distances, row by row alike
-            diff = self._centres[m:n] - x
-            diff *= diff
-            dist = np.concatenate([dist, np.sqrt(np.add.reduce(diff, axis=1))])
+            dist = np.concatenate([dist, self._distances(self._centres[m:n], x)])
         return _ARANGE[:n], dist
 
     def _keep_distances(self, x: np.ndarray, dist: np.ndarray) -> None:
@@ -364,9 +385,7 @@ class Controller:
     def _refresh_distances(self, x: np.ndarray, rows: np.ndarray, centres: np.ndarray) -> None:
         """Recompute the kept distances of ``rows``, whose centres just moved to ``centres``."""
         if self._dist_key is not None and rows.size:
-            diff = centres - x
-            diff *= diff
-            self._dist_cache[rows] = np.sqrt(np.add.reduce(diff, axis=1))
+            self._dist_cache[rows] = self._distances(centres, x)
 
     def _classify(self, x: np.ndarray, extra: float = 0.0, *, cached: bool = False, keep: bool = False):
         """Activations of exemplars near x and the most active one (−1 if none is active)."""
@@ -502,7 +521,7 @@ class Controller:
         safe = np.where(assigned, mods, 0)
         d_mod = self._d[safe]
         if self._config.growth_overlap == "spheres":
-            overlap = dist < new_r + d_mod
+            overlap = dist < self._reach(d_mod, new_r)
         else:
             overlap = dist < d_mod
         ok = assigned & overlap & (self._pa[safe] == pa_idx)
@@ -799,11 +818,10 @@ class Controller:
             for start in range(0, N, rows):
                 Xb = X[start:start + rows]
                 approx = self._sqnorm[:n][None, :] - 2.0 * (Xb @ C.T) + np.einsum("ij,ij->i", Xb, Xb)[:, None]
-                ri, ci = np.nonzero(approx < (r * r)[None, :] + _SCREEN_SLACK)
-                diff = Xb[ri] - C[ci]
+                ri, ci = np.nonzero(approx < self._screen_bound(r, 0.0)[None, :] + _SCREEN_SLACK)
                 act = np.zeros((Xb.shape[0], n))
-                diff *= diff  # the same expression as _near, so greedy and decide agree bit for bit
-                act[ri, ci] = self._activation(np.sqrt(np.add.reduce(diff, axis=1)), r[ci])
+                # The same expression as _near, so greedy and decide agree bit for bit.
+                act[ri, ci] = self._activation(self._distances(C[ci], Xb[ri]), r[ci])
                 win = n - 1 - np.argmax(act[:, ::-1], axis=1)   # ties: most recent exemplar
                 has = act[np.arange(Xb.shape[0]), win] > 0.0
                 mod = np.where(has, em[win], -1)
