@@ -17,7 +17,7 @@ ACTIVATIONS = ("linear", "quadratic")
 OVERLAP_TESTS = ("spheres", "centre")
 TD_MODES = ("step", "module")
 SIGMA_READINGS = ("std", "variance")
-METRICS = ("euclidean", "squared", "l1")
+METRICS = ("l1", "euclidean", "squared")
 
 
 @dataclass(frozen=True)
@@ -100,8 +100,8 @@ class LearnerConfig:
     """Unit of l, μ and σ in eqs. 6.7–6.8, degrees (the chapter gives none)."""
     sigma_reading: str = "std"
     """What is proportional to c_j: 'std' σ = κ · c_j, or 'variance' σ² ∝ c_j (σ = κ · √c_j); κ = sigma_per_c_deg."""
-    metric: str = "euclidean"
-    """The distance r of x from an exemplar's centre that d bounds: 'euclidean' ‖x − v‖, 'squared' ‖x − v‖², or 'l1' Σ|x − v|."""
+    metric: str = "l1"
+    """The distance r of x from an exemplar's centre that d bounds: 'l1' Σ|x − v|, 'euclidean' ‖x − v‖, or 'squared' ‖x − v‖²."""
 
     def __post_init__(self) -> None:
         def positive(name: str) -> None:
@@ -236,12 +236,13 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # replay judges each module's run as the decision it was ("Replayed runs"); a settling
     # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps"), and a
     # module whose stretches of one path return values 10 apart is split ("Split values").
+    # Its fields are Euclidean balls, the reading it was tuned with.
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
-        "replay_runs": True, "settle_reclaim": True, "split_values": 10.0,
+        "replay_runs": True, "settle_reclaim": True, "split_values": 10.0, "metric": "euclidean",
     },
 }
 
