@@ -208,12 +208,16 @@ class LearnerConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], *, where: str = "learner config") -> LearnerConfig:
-        """Inverse of :meth:`to_dict`; an unknown key raises ``ConfigError`` naming it."""
+        """Inverse of :meth:`to_dict`; an unknown key raises ``ConfigError`` naming it.
+
+        A key missing from a saved config takes the value the code that saved it had, which is
+        the default for every field but ``metric``: configs saved before it existed were Euclidean.
+        """
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ConfigError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
-        values = dict(data)
+        values = {"metric": "euclidean", **data}
         for key, value in values.items():
             if value == "inf":
                 values[key] = math.inf

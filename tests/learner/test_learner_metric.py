@@ -87,6 +87,9 @@ def test_metric_is_checked_and_saved():
     assert "\n" not in str(info.value)
     cfg = LearnerConfig(metric="squared")
     assert LearnerConfig.from_dict(cfg.to_dict()) == cfg
+    # A config saved before `metric` existed was made with Euclidean fields, not today's default.
+    old = {k: v for k, v in LearnerConfig().to_dict().items() if k != "metric"}
+    assert LearnerConfig.from_dict(old) == LearnerConfig(metric="euclidean")
 
 
 @pytest.mark.parametrize("metric, x, width, expected", [
