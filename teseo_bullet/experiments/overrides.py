@@ -3,7 +3,8 @@
 ``--learner-set k_z=-1`` replaces one field of the learner's :class:`LearnerConfig`;
 ``--env-set reinforcement.step_cost=0.1`` one field of a nested part of the environment's
 config. Values are read as JSON where they parse (``true``, ``null``, ``0.3``, ``"centre"``)
-and as plain text otherwise (``growth_overlap=centre``). The dataclass's own validation then
+and as plain text otherwise (``growth_overlap=centre``); ``inf`` is infinity, as a saved
+config writes it (``d_max=inf``). The dataclass's own validation then
 checks the value, so a wrong one gives the same one-line error as a wrong config file.
 The dataset's manifest records the whole resulting tree, so an overridden run replays.
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import json
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -20,7 +22,9 @@ from teseo_bullet.errors import ConfigError
 
 
 def parse_value(text: str) -> Any:
-    """JSON if ``text`` parses as JSON, else the text itself."""
+    """JSON if ``text`` parses as JSON, ``inf`` as infinity, else the text itself."""
+    if text in ("inf", "+inf"):
+        return math.inf
     try:
         return json.loads(text)
     except ValueError:

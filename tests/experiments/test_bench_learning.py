@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -92,6 +93,8 @@ def test_overrides_replace_one_field_checked_by_the_dataclass():
     with pytest.raises(ConfigError, match="k_z must be a negative constant"):
         apply(LearnerConfig(), ["k_z=0.5"], "--learner-set")
     assert parse_value("0.3") == 0.3 and parse_value("centre") == "centre" and parse_value('"1"') == "1"
+    # "inf" is how a saved config writes infinity, and how docs/learner.md names the paper's d
+    assert apply(LearnerConfig(), ["d_max=inf"], "--learner-set").d_max == math.inf
 
 
 def test_run_records_the_overridden_learner_in_its_manifest(tmp_path, monkeypatch):
