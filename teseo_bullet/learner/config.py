@@ -61,10 +61,10 @@ class LearnerConfig:
     """Growth's overlap test: 'spheres' ‖x − v‖ < k_d + d_j, or 'centre' ‖x − v‖ < d_j."""
     unassigned_radius: float | None = None
     """Field width of an exemplar of no module (§6.3); None = k_d."""
-    d_max: float | None = None
-    """Cap on d_j's growth on reward; None = 1.5 k_d, math.inf = none (the paper's text)."""
-    k_exp_at_zero: bool = False
-    """Whether c_j = 0 counts as 'divisible by k_exp' (False: a just-rewarded module uses pa_j)."""
+    d_max: float | None = math.inf
+    """Cap on d_j's growth on reward; math.inf = none (the chapter's text), None = 1.5 k_d (ours)."""
+    k_exp_at_zero: bool = True
+    """Whether c_j = 0 counts as 'divisible by k_exp' (True, the chapter's text; False: pa_j at c_j = 0)."""
     zero_is_reward: bool = True
     """Whether δ = 0 adapts the module as a reward (the side eq. 6.5's β puts it on)."""
     critic_when_badly: bool = False
@@ -211,13 +211,14 @@ class LearnerConfig:
         """Inverse of :meth:`to_dict`; an unknown key raises ``ConfigError`` naming it.
 
         A key missing from a saved config takes the value the code that saved it had, which is
-        the default for every field but ``metric``: configs saved before it existed were Euclidean.
+        the default for every field but ``metric`` (configs saved before it existed were
+        Euclidean), ``d_max`` (capped at 1.5 k_d) and ``k_exp_at_zero`` (False).
         """
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ConfigError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
-        values = {"metric": "euclidean", **data}
+        values = {"metric": "euclidean", "d_max": None, "k_exp_at_zero": False, **data}
         for key, value in values.items():
             if value == "inf":
                 values[key] = math.inf
@@ -240,13 +241,15 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # replay judges each module's run as the decision it was ("Replayed runs"); a settling
     # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps"), and a
     # module whose stretches of one path return values 10 apart is split ("Split values").
-    # Its fields are Euclidean balls, the reading it was tuned with.
+    # Its fields are Euclidean balls and its d is capped at 1.5 k_d, with pa_j at c_j = 0: the
+    # readings it was tuned with.
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
         "replay_runs": True, "settle_reclaim": True, "split_values": 10.0, "metric": "euclidean",
+        "d_max": None, "k_exp_at_zero": False,
     },
 }
 

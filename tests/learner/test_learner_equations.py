@@ -129,11 +129,14 @@ def test_winner_is_the_module_of_the_most_active_exemplar_not_the_largest_sum():
     assert d.module == 1 and d.prototype_deg == 90.0
 
 
-@pytest.mark.parametrize("c, expected_pa", [(1, 0.0), (2, 0.0), (3, 135.0), (6, 135.0), (0, 0.0)])
-def test_prototype_switch_every_k_exp_uses(c, expected_pa):
+@pytest.mark.parametrize("c, at_zero, expected_pa", [(1, True, 0.0), (2, True, 0.0), (3, True, 135.0),
+                                                     (6, True, 135.0), (0, True, 135.0), (0, False, 0.0),
+                                                     (3, False, 135.0)])
+def test_prototype_switch_every_k_exp_uses(c, at_zero, expected_pa):
     # Module 0 wins (nearer exemplar); module 1 is also activated and has the better b.
+    # c = 0 is divisible by k_exp = 3 (the chapter's text, the default); k_exp_at_zero=False keeps pa_j there.
     ctl = build([[0.0, 0.0], [0.3, 0.0]], [0, 1], [0.0, 0.0], b=[-2.0, -1.0], d=[0.4, 0.4], c=[c, 0],
-                pa_deg=[0.0, 135.0])
+                pa_deg=[0.0, 135.0], k_exp_at_zero=at_zero)
     d = ctl.decide([0.05, 0.0], 0.0, None, -1.0)
     assert d.module == 0 and d.prototype_deg == expected_pa
 

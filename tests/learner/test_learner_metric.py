@@ -90,6 +90,10 @@ def test_metric_is_checked_and_saved():
     # A config saved before `metric` existed was made with Euclidean fields, not today's default.
     old = {k: v for k, v in LearnerConfig().to_dict().items() if k != "metric"}
     assert LearnerConfig.from_dict(old) == LearnerConfig(metric="euclidean")
+    # Likewise a config saved without d_max and k_exp_at_zero had the cap at 1.5 k_d and pa_j at c_j = 0.
+    old = {k: v for k, v in LearnerConfig().to_dict().items() if k not in ("d_max", "k_exp_at_zero")}
+    assert LearnerConfig.from_dict(old) == LearnerConfig(d_max=None, k_exp_at_zero=False)
+    assert LearnerConfig.from_dict(LearnerConfig().to_dict()) == LearnerConfig()  # inf saved as "inf"
 
 
 @pytest.mark.parametrize("metric, x, width, expected", [

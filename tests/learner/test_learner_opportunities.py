@@ -111,7 +111,7 @@ def test_reward_width_is_capped_by_d_max():
     assert ctl.d[0] == 0.5
 
 
-def test_default_width_cap_is_one_and_a_half_k_d_and_inf_lifts_it():
+def test_width_grows_without_cap_by_default_and_none_caps_it_at_one_and_a_half_k_d():
     widths = {}
     for d_max in (None, math.inf):
         ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0], d_max=d_max)
@@ -120,7 +120,8 @@ def test_default_width_cap_is_one_and_a_half_k_d_and_inf_lifts_it():
         widths[d_max] = float(ctl.d[0])
     assert widths[None] == pytest.approx(0.6)                  # 1.5 · k_d, k_d = 0.4
     assert widths[math.inf] == pytest.approx(0.8)
-    assert LearnerConfig(k_d=0.8).d_cap == pytest.approx(1.2)
+    assert LearnerConfig(k_d=0.8, d_max=None).d_cap == pytest.approx(1.2)
+    assert LearnerConfig().d_cap == math.inf                   # the chapter: "d_j is increased by 0.1"
 
 
 def test_penalty_counts_and_narrows_down_to_half_k_d():
