@@ -69,6 +69,8 @@ class LearnerConfig:
     """Whether δ = 0 adapts the module as a reward (the side eq. 6.5's β puts it on)."""
     critic_when_badly: bool = False
     """Whether b_j also learns by TD(0) on a 'rather badly' step (§6.3 lists only the topology change)."""
+    reclassify_elsewhere: bool = True
+    """Whether growth keeps an e_u out of the module whose 'rather badly' step left it (§6.3: "a different module")."""
 
     # --- extensions (ours; off in `paper`) ---------------------------------------------------
     stuck_c: int = 0
@@ -142,7 +144,7 @@ class LearnerConfig:
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
         for name in ("reflexes_after", "stuck_c"):
             count(name)
-        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "defer_new_exemplars",
+        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "reclassify_elsewhere", "defer_new_exemplars",
                      "bridge_reflexes", "veto_blocked", "replay_runs", "settle_reclaim"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
@@ -212,13 +214,14 @@ class LearnerConfig:
 
         A key missing from a saved config takes the value the code that saved it had, which is
         the default for every field but ``metric`` (configs saved before it existed were
-        Euclidean), ``d_max`` (capped at 1.5 k_d) and ``k_exp_at_zero`` (False).
+        Euclidean), ``d_max`` (capped at 1.5 k_d), ``k_exp_at_zero`` and ``reclassify_elsewhere``
+        (False).
         """
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ConfigError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
-        values = {"metric": "euclidean", "d_max": None, "k_exp_at_zero": False, **data}
+        values = {"metric": "euclidean", "d_max": None, "k_exp_at_zero": False, "reclassify_elsewhere": False, **data}
         for key, value in values.items():
             if value == "inf":
                 values[key] = math.inf
@@ -241,15 +244,15 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # replay judges each module's run as the decision it was ("Replayed runs"); a settling
     # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps"), and a
     # module whose stretches of one path return values 10 apart is split ("Split values").
-    # Its fields are Euclidean balls and its d is capped at 1.5 k_d, with pa_j at c_j = 0: the
-    # readings it was tuned with.
+    # Its fields are Euclidean balls and its d is capped at 1.5 k_d, with pa_j at c_j = 0, and an
+    # e_u may rejoin the module that left it: the readings it was tuned with.
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
         "replay_runs": True, "settle_reclaim": True, "split_values": 10.0, "metric": "euclidean",
-        "d_max": None, "k_exp_at_zero": False,
+        "d_max": None, "k_exp_at_zero": False, "reclassify_elsewhere": False,
     },
 }
 

@@ -81,6 +81,7 @@ class Controller:
         self._centres = np.zeros((8, n_in))
         self._sqnorm = np.zeros(8)
         self._ex_module = np.full(8, -1, dtype=np.int64)
+        self._ex_judged = np.full(8, -1, dtype=np.int64)  # the module whose 'rather badly' step left this e_u
         self._weights = np.zeros(8)
         self._radius = np.zeros(8)
         self._n_e = 0
@@ -250,7 +251,7 @@ class Controller:
         centres = np.zeros((cap, self._config.n_inputs))
         centres[:n] = self._centres[:n]
         self._centres = centres
-        for name, fill in (("_sqnorm", 0.0), ("_weights", 0.0), ("_radius", 0.0), ("_ex_module", -1)):
+        for name, fill in (("_sqnorm", 0.0), ("_weights", 0.0), ("_radius", 0.0), ("_ex_module", -1), ("_ex_judged", -1)):
             old = getattr(self, name)
             new = np.full(cap, fill, dtype=old.dtype)
             new[:n] = old[:n]
@@ -265,13 +266,14 @@ class Controller:
             new[:n] = old[:n]
             setattr(self, name, new)
 
-    def _add_exemplar(self, v: np.ndarray, module: int, radius: float) -> int:
+    def _add_exemplar(self, v: np.ndarray, module: int, radius: float, judged: int = -1) -> int:
         if self._n_e == self._centres.shape[0]:
             self._grow_exemplars()
         k = self._n_e
         self._centres[k] = v
         self._sqnorm[k] = float(v @ v)
         self._ex_module[k] = module
+        self._ex_judged[k] = judged
         self._weights[k] = 0.0  # §5.2: a new link starts at zero
         self._radius[k] = radius
         self._n_e += 1
@@ -492,7 +494,10 @@ class Controller:
             cand, dist = self._near(new_v, new_r if cfg.growth_overlap == "spheres" else 0.0)
         else:
             new_v, new_r = x, cfg.k_d
-        m = self._growth_target(cand, dist, pa_idx, new_r)
+        # §6.3: an e_u left by module j's 'rather badly' step "needs to be classified into a
+        # different module", so growth does not put it back into j (reclassify_elsewhere).
+        exclude = int(self._ex_judged[winner]) if winner >= 0 and cfg.reclassify_elsewhere else -1
+        m = self._growth_target(cand, dist, pa_idx, new_r, exclude)
         if m < 0:
             m = self._add_module(float(b_estimate), pa_idx)
         if winner >= 0:
@@ -507,12 +512,13 @@ class Controller:
                         exploration_deg=0.0, mu=math.nan, sigma=math.nan, l=math.nan, module=-1,
                         source="reflex", reflex=reflex, b_value=float(self._b[m]))
 
-    def _growth_target(self, cand: np.ndarray, dist: np.ndarray, pa_idx: int, new_r: float) -> int:
+    def _growth_target(self, cand: np.ndarray, dist: np.ndarray, pa_idx: int, new_r: float,
+                       exclude: int = -1) -> int:
         """§5.2: the module a new exemplar joins, or −1 to found a new one.
 
         It joins a module when its field overlaps one of the module's exemplar fields and the
         reflex equals the module's prototype; among several, the module owning the nearest
-        such exemplar.
+        such exemplar. Module ``exclude`` (≥ 0) is never joined.
         """
         if cand.size == 0:
             return -1
@@ -524,7 +530,7 @@ class Controller:
             overlap = dist < self._reach(d_mod, new_r)
         else:
             overlap = dist < d_mod
-        ok = assigned & overlap & (self._pa[safe] == pa_idx)
+        ok = assigned & overlap & (self._pa[safe] == pa_idx) & (mods != exclude)
         if not np.any(ok):
             return -1
         pos = np.flatnonzero(ok)
@@ -650,7 +656,7 @@ class Controller:
             if cfg.critic_when_badly:
                 self._b[j] += beta * delta                                              # eq. 6.5 (§5.1)
             self._decrease_d(j)
-            e = self._add_exemplar(p.x, -1, cfg.u_radius)
+            e = self._add_exemplar(p.x, -1, cfg.u_radius, judged=j)
             if cfg.settle_reclaim:
                 self._path_badly.append((e, j))
         return opportunity
@@ -910,6 +916,7 @@ class Controller:
         self._sqnorm[:n] = np.einsum("ij,ij->i", V, V)
         self._ex_module = np.full(cap_e, -1, dtype=np.int64)
         self._ex_module[:n] = em
+        self._ex_judged = np.full(cap_e, -1, dtype=np.int64)
         self._weights = np.zeros(cap_e)
         self._weights[:n] = w
         self._b, self._d = np.zeros(cap_m), np.zeros(cap_m)
@@ -948,6 +955,7 @@ class Controller:
         arrays = {
             "meta": np.array(json.dumps(meta, allow_nan=True)),
             "centres": self._centres[:n_e], "exemplar_module": self._ex_module[:n_e],
+            "exemplar_judged": self._ex_judged[:n_e],
             "weights": self._weights[:n_e], "radius": self._radius[:n_e],
             "b": self._b[:n_m], "d": self._d[:n_m], "c": self._c[:n_m], "pa_deg": self.pa_deg,
             "settled": self._settled[:n_m],
@@ -1016,6 +1024,13 @@ class Controller:
         if radius.shape != (ctl._n_e,):
             raise DatasetError(f"learner snapshot {path}: radius has shape {radius.shape}, expected ({ctl._n_e},)")
         ctl._radius[: ctl._n_e] = radius
+        if "exemplar_judged" in arrays:   # absent in snapshots written before reclassify_elsewhere: none
+            judged = np.asarray(arrays["exemplar_judged"])
+            if judged.shape != (ctl._n_e,) or not np.issubdtype(judged.dtype, np.integer) or (judged.size and not (
+                    (judged >= -1).all() and (judged < ctl._n_m).all())):
+                raise DatasetError(f"learner snapshot {path}: exemplar_judged has shape {judged.shape} "
+                                   f"or modules out of range")
+            ctl._ex_judged[: ctl._n_e] = judged
         ctl._path_module = [int(v) for v in arrays["path_module"]]
         ctl._path_action = [float(v) for v in arrays["path_action_deg"]]
         ctl._path_z = [float(v) for v in arrays["path_z"]]

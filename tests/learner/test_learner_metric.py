@@ -93,6 +93,9 @@ def test_metric_is_checked_and_saved():
     # Likewise a config saved without d_max and k_exp_at_zero had the cap at 1.5 k_d and pa_j at c_j = 0.
     old = {k: v for k, v in LearnerConfig().to_dict().items() if k not in ("d_max", "k_exp_at_zero")}
     assert LearnerConfig.from_dict(old) == LearnerConfig(d_max=None, k_exp_at_zero=False)
+    # ... and one saved without reclassify_elsewhere let an e_u rejoin the module that left it.
+    old = {k: v for k, v in LearnerConfig().to_dict().items() if k != "reclassify_elsewhere"}
+    assert LearnerConfig.from_dict(old) == LearnerConfig(reclassify_elsewhere=False)
     assert LearnerConfig.from_dict(LearnerConfig().to_dict()) == LearnerConfig()  # inf saved as "inf"
 
 

@@ -173,6 +173,35 @@ def test_unassigned_exemplar_joins_an_overlapping_module_with_the_same_prototype
     assert ctl.exemplar_module[2] == 1 and ctl.n_modules == 2 and ctl.radius[2] == 0.4
 
 
+@pytest.mark.parametrize("elsewhere", [True, False])
+def test_unassigned_exemplar_never_rejoins_the_module_that_judged_it_badly(elsewhere):
+    # Module 0 (pa 0°) acts rather badly at (0.1, 0); the reflex then proposes 0° there again.
+    # §6.3: the situation "needs to be classified into a different module", so by default
+    # growth founds a new module for the e_u; reclassify_elsewhere=False lets it rejoin module 0.
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[1], pa_deg=[0.0],
+                reclassify_elsewhere=elsewhere)
+    ctl.decide([0.1, 0.0], 0.0, None, -9.0)
+    assert ctl.learn(-2.0, FAR, -1.0).opportunity == "badly"   # e_u 1 at (0.1, 0), left by module 0
+    d = ctl.decide([0.1, 0.0], 0.0, "move_to_goal", -2.0)      # reflex 0° = pa_0, fields overlap
+    assert d.source == "reflex" and ctl.n_exemplars == 2
+    if elsewhere:
+        assert ctl.n_modules == 2 and ctl.exemplar_module[1] == 1
+        assert (ctl.b[1], ctl.d[1], ctl.pa_deg[1]) == (-2.0, 0.4, 0.0)   # founded with b̂, k_d, the reflex
+    else:
+        assert ctl.n_modules == 1 and ctl.exemplar_module[1] == 0
+
+
+def test_an_unassigned_exemplar_may_join_another_module_with_the_same_prototype():
+    # Left by module 0's badly step, e_u overlaps module 0 and module 1, both with pa 0°:
+    # it joins module 1 though module 0's exemplar is nearer.
+    ctl = build([[0.0, 0.0], [0.5, 0.0]], [0, 1], [0.0, 0.0], b=[-1.0, -3.0], d=[0.4, 0.4], c=[1, 0],
+                pa_deg=[0.0, 0.0])
+    ctl.decide([0.1, 0.0], 0.0, None, -9.0)
+    assert ctl.learn(-2.0, FAR, -1.0).opportunity == "badly"
+    ctl.decide([0.1, 0.0], 0.0, "move_to_goal", -2.0)
+    assert ctl.n_modules == 2 and ctl.exemplar_module[2] == 1
+
+
 # --------------------------------------------------------------------- 6.4 goal reached
 def two_module_path():
     ctl = build([[0.0, 0.0], [1.0, 0.0]], [0, 1], [20.0, 0.0], b=[-1.0, -0.9], d=[0.4, 0.4], c=[0, 0],

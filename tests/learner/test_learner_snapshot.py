@@ -16,7 +16,7 @@ from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.learner import Controller, LearnerConfig
 from teseo_bullet.learner.config import learner_preset
 from teseo_bullet.learner.synthetic import SyntheticTask
-from tests.learner.helpers import build
+from tests.learner.helpers import FAR, build
 
 
 def drive(ctl: Controller, task: SyntheticTask, steps: int, log: list, *, state=None):
@@ -120,6 +120,24 @@ def test_save_load_with_a_decision_pending(tmp_path):
     la, lb = a2.learn(-0.3, [0.2, 0.0], -1.0), b.learn(-0.3, [0.2, 0.0], -1.0)
     assert la == lb
     assert_same(a2, b)
+
+
+def test_snapshot_keeps_which_module_left_each_unassigned_exemplar(tmp_path):
+    a = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[1], pa_deg=[0.0])
+    a.decide([0.1, 0.0], 0.0, None, -9.0)
+    a.learn(-2.0, FAR, -1.0)                          # badly: e_u left by module 0
+    a.save(tmp_path / "u.npz")
+    b = Controller.load(tmp_path / "u.npz")
+    for ctl in (a, b):                                # both found a new module for the e_u
+        ctl.decide([0.1, 0.0], 0.0, "move_to_goal", -2.0)
+        assert ctl.n_modules == 2 and ctl.exemplar_module[1] == 1
+    with np.load(tmp_path / "u.npz", allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    np.testing.assert_array_equal(arrays["exemplar_judged"], [-1, 0])
+    arrays["exemplar_judged"] = np.array([-1, 3])     # a module that does not exist
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(DatasetError, match="bad.npz: exemplar_judged"):
+        Controller.load(tmp_path / "bad.npz")
 
 
 def test_snapshot_is_one_npz_loadable_without_pickle(tmp_path):
