@@ -65,8 +65,8 @@ class LearnerConfig:
     """Cap on d_j's growth on reward; math.inf = none (the chapter's text), None = 1.5 k_d (ours)."""
     k_exp_at_zero: bool = True
     """Whether c_j = 0 counts as 'divisible by k_exp' (True, the chapter's text; False: pa_j at c_j = 0)."""
-    zero_is_reward: bool = True
-    """Whether δ = 0 adapts the module as a reward (the side eq. 6.5's β puts it on)."""
+    zero_is_reward: bool = False
+    """Whether δ = 0 adapts the module as a reward (False: a reward is δ > 0, 'better than expected', §5.4)."""
     critic_when_badly: bool = False
     """Whether b_j also learns by TD(0) on a 'rather badly' step (§6.3 lists only the topology change)."""
     reclassify_elsewhere: bool = True

@@ -115,13 +115,27 @@ def test_width_grows_without_cap_by_default_and_none_caps_it_at_one_and_a_half_k
     widths = {}
     for d_max in (None, math.inf):
         ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0], d_max=d_max)
-        for _ in range(4):                                     # four rewards (δ = 0), +0.1 each
+        for _ in range(4):                                     # four rewards (δ > 0), +0.1 each
             network_step(ctl, [0.0, 0.0], 0.0, 0.0)
         widths[d_max] = float(ctl.d[0])
     assert widths[None] == pytest.approx(0.6)                  # 1.5 · k_d, k_d = 0.4
     assert widths[math.inf] == pytest.approx(0.8)
     assert LearnerConfig(k_d=0.8, d_max=None).d_cap == pytest.approx(1.2)
     assert LearnerConfig().d_cap == math.inf                   # the chapter: "d_j is increased by 0.1"
+
+
+@pytest.mark.parametrize("zero_is_reward", [False, True])
+def test_a_zero_td_error_is_a_penalty_unless_zero_is_reward(zero_is_reward):
+    # §5.4: a reward is "when Teseo behaves better than expected", δ > 0; δ = 0 is not.
+    ctl = build([[0.0, 0.0]], [0], [20.0], b=[-1.0], d=[0.4], c=[1], pa_deg=[0.0],
+                zero_is_reward=zero_is_reward)
+    _, lr = network_step(ctl, [0.0, 0.0], -0.25, -0.75)        # δ = −0.25 − 0.75 + 1 = 0 exactly
+    assert lr.opportunity == "within" and lr.td_error == 0.0
+    assert ctl.b[0] == -1.0                                    # β · 0: no change either way
+    if zero_is_reward:
+        assert (ctl.c[0], ctl.d[0], ctl.pa_deg[0]) == (0, pytest.approx(0.5), 22.5)
+    else:
+        assert (ctl.c[0], ctl.d[0], ctl.pa_deg[0]) == (2, pytest.approx(0.3), 0.0)
 
 
 def test_penalty_counts_and_narrows_down_to_half_k_d():
