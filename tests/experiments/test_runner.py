@@ -346,8 +346,9 @@ def test_missing_ray_names_the_install_command(tmp_path, capsys, monkeypatch):
 def test_ctrl_c_on_a_worker_pool_keeps_completed_runs(tmp_path):
     # Eight short runs on two workers: when the first run is complete, six or seven are still
     # to go (seconds of work), so the interrupt lands while runs are going whatever the
-    # machine's load. The reference is the same job in one process.
-    args = ["--runs", "8", "--trials", "2", "--max-steps", "25", "--seed", "7", "--quiet"]
+    # machine's load (with 25-step trials, one CI run beside two other jobs saw the whole job
+    # end between two polls). The reference is the same job in one process.
+    args = ["--runs", "8", "--trials", "2", "--max-steps", "60", "--seed", "7", "--quiet"]
     ref = tmp_path / "ref"
     assert run_cli("run", *args, "--workers", "1", "--out", str(ref)) == 0
     out = tmp_path / "interrupted"
