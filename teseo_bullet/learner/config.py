@@ -55,7 +55,7 @@ class LearnerConfig:
     """'Within expectations' iff δ ≥ k_z, else 'rather badly' (§6.2, §6.3; negative)."""
     sigma_per_c_deg: float = 1.0
     """κ of eq. 6.2's σ, degrees: σ = κ · c_j ('proportional to c_j', see sigma_reading); σ = 0: l = μ, no draw."""
-    activation: str = "linear"
+    activation: str = "quadratic"
     """Exemplar activation: 'linear' a = max(0, 1 − r/d) or 'quadratic' a = max(0, 1 − (r/d)²)."""
     growth_overlap: str = "spheres"
     """Growth's overlap test: 'spheres' ‖x − v‖ < k_d + d_j, or 'centre' ‖x − v‖ < d_j."""
@@ -215,13 +215,14 @@ class LearnerConfig:
         A key missing from a saved config takes the value the code that saved it had, which is
         the default for every field but ``metric`` (configs saved before it existed were
         Euclidean), ``d_max`` (capped at 1.5 k_d), ``k_exp_at_zero`` and ``reclassify_elsewhere``
-        (False).
+        (False) and ``activation`` (linear).
         """
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ConfigError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
-        values = {"metric": "euclidean", "d_max": None, "k_exp_at_zero": False, "reclassify_elsewhere": False, **data}
+        values = {"metric": "euclidean", "d_max": None, "k_exp_at_zero": False, "reclassify_elsewhere": False,
+                  "activation": "linear", **data}
         for key, value in values.items():
             if value == "inf":
                 values[key] = math.inf
@@ -244,15 +245,15 @@ LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # replay judges each module's run as the decision it was ("Replayed runs"); a settling
     # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps"), and a
     # module whose stretches of one path return values 10 apart is split ("Split values").
-    # Its fields are Euclidean balls and its d is capped at 1.5 k_d, with pa_j at c_j = 0, and an
-    # e_u may rejoin the module that left it: the readings it was tuned with.
+    # Its fields are Euclidean balls with linear activations and its d is capped at 1.5 k_d, with
+    # pa_j at c_j = 0, and an e_u may rejoin the module that left it: the readings it was tuned with.
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,
         "defer_new_exemplars": True, "td_mode": "module", "settle_factor": 3.0,
         "settle_anchor": 0.6, "bridge_reflexes": True, "reflexes_after": 100, "veto_blocked": True,
         "replay_runs": True, "settle_reclaim": True, "split_values": 10.0, "metric": "euclidean",
-        "d_max": None, "k_exp_at_zero": False, "reclassify_elsewhere": False,
+        "d_max": None, "k_exp_at_zero": False, "reclassify_elsewhere": False, "activation": "linear",
     },
 }
 

@@ -10,8 +10,9 @@ FAR = np.array([50.0, 50.0])  # a situation no exemplar covers
 
 
 def config(**overrides) -> LearnerConfig:
-    """The paper's constants in a 2-D input space; angle unit 1° so eq. 6.8 reads in degrees."""
-    base = dict(n_inputs=2, angle_unit_deg=1.0, sigma_per_c_deg=10.0)
+    """The paper's constants in a 2-D input space; angle unit 1° so eq. 6.8 reads in degrees, and
+    linear activations (a = 1 − r/d) so the hand-computed numbers stay short."""
+    base = dict(n_inputs=2, angle_unit_deg=1.0, sigma_per_c_deg=10.0, activation="linear")
     base.update(overrides)
     return LearnerConfig(**base)
 

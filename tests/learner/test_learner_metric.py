@@ -64,7 +64,8 @@ def test_screened_path_greedy_and_decide_agree_with_brute_force(metric, monkeypa
     n, m = 400, 40
     centres = rng.random((n, 40))
     radius = 5.0 if metric == "squared" else 11.5   # several active exemplars per situation, many not
-    ctl = Controller.from_arrays(LearnerConfig(metric=metric), centres=centres, exemplar_module=np.arange(n) % m,
+    ctl = Controller.from_arrays(LearnerConfig(metric=metric, activation="linear"), centres=centres,
+                                 exemplar_module=np.arange(n) % m,
                                  weights=rng.normal(0, 10, n), b=rng.normal(-3, 1, m), d=np.full(m, radius),
                                  c=np.zeros(m, dtype=np.int64), pa_deg=22.5 * rng.integers(-8, 8, m))
     X = centres[rng.integers(0, n, 30)] + rng.normal(0, 0.06, (30, 40))
@@ -96,6 +97,9 @@ def test_metric_is_checked_and_saved():
     # ... and one saved without reclassify_elsewhere let an e_u rejoin the module that left it.
     old = {k: v for k, v in LearnerConfig().to_dict().items() if k != "reclassify_elsewhere"}
     assert LearnerConfig.from_dict(old) == LearnerConfig(reclassify_elsewhere=False)
+    # ... and one saved without activation had linear ones.
+    old = {k: v for k, v in LearnerConfig().to_dict().items() if k != "activation"}
+    assert LearnerConfig.from_dict(old) == LearnerConfig(activation="linear")
     assert LearnerConfig.from_dict(LearnerConfig().to_dict()) == LearnerConfig()  # inf saved as "inf"
 
 
