@@ -40,13 +40,13 @@ def test_one_module_points_along_its_prototype_plus_mu_where_its_exemplar_is_act
     probe = _probe()
     sa = maps.situation_action_map(_one_module(), probe)
     active = np.arange(len(probe)) < len(probe) // 2
-    # a = 1 - 0.1 / 0.4 = 0.75 inside the field, so mu = 0.75 * 8 = 6 degrees
+    # a = 1 - (0.1 / 0.4)**2 = 0.9375 inside the field (quadratic, the default), so mu = 0.9375 * 8 = 7.5°
     assert sa["module"].tolist() == [0] * 6 + [-1] * 6
     assert sa["reflex"].tolist() == (~active).tolist()
     np.testing.assert_allclose(sa.loc[active, "prototype_deg"], PROTOTYPE_DEG)
-    np.testing.assert_allclose(sa.loc[active, "mu_deg"], 6.0, rtol=1e-12)
-    np.testing.assert_allclose(sa.loc[active, "action_deg"], 51.0, rtol=1e-12)
-    expected = probe["goal_bearing"].to_numpy()[active] + math.radians(51.0)
+    np.testing.assert_allclose(sa.loc[active, "mu_deg"], 7.5, rtol=1e-12)
+    np.testing.assert_allclose(sa.loc[active, "action_deg"], 52.5, rtol=1e-12)
+    expected = probe["goal_bearing"].to_numpy()[active] + math.radians(52.5)
     np.testing.assert_allclose(sa.loc[active, "direction"], expected, rtol=1e-12)
     np.testing.assert_allclose(sa.loc[active, "u"], np.cos(expected), rtol=1e-12)
     np.testing.assert_allclose(sa.loc[active, "v"], np.sin(expected), rtol=1e-12)
@@ -64,8 +64,8 @@ def test_an_unassigned_exemplar_hands_its_situations_to_the_reflexes():
         b=np.array([-5.0]), d=np.array([0.4]), c=np.array([0]), pa_deg=np.array([PROTOTYPE_DEG]),
     )
     sa = maps.situation_action_map(ctl, probe)
-    # location 0 sits on the unassigned exemplar (activation 1 > 0.21 of module 0's), so the
-    # reflexes act there; elsewhere module 0's exemplar (0.75) beats it (1 - 0.3 / 0.4 = 0.25)
+    # location 0 sits on the unassigned exemplar (activation 1 > 0.36 of module 0's), so the
+    # reflexes act there; elsewhere module 0's exemplar (0.9375) beats it (1 - (0.3 / 0.4)**2 = 0.4375)
     assert sa["module"].tolist() == [-1] + [0] * 5 + [-1] * 6
 
 
@@ -74,7 +74,7 @@ def test_goal_id_selects_the_probe_of_one_goal():
     sa0 = maps.situation_action_map(_one_module(), probe, goal_id=0)
     sa1 = maps.situation_action_map(_one_module(), probe, goal_id=1)
     assert len(sa0) == len(sa1) == 12
-    np.testing.assert_allclose(sa1["direction"].iloc[0], math.radians(51.0))
+    np.testing.assert_allclose(sa1["direction"].iloc[0], math.radians(52.5))
     with pytest.raises(KeyError):
         maps.situation_action_map(_one_module(), probe, goal_id=2)
 
