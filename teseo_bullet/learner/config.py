@@ -144,8 +144,8 @@ class LearnerConfig:
             raise ConfigError(f"learner config: sigma_per_c_deg must be ≥ 0, got {self.sigma_per_c_deg!r}")
         for name in ("reflexes_after", "stuck_c"):
             count(name)
-        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "reclassify_elsewhere", "defer_new_exemplars",
-                     "bridge_reflexes", "veto_blocked", "replay_runs", "settle_reclaim"):
+        for name in ("k_exp_at_zero", "zero_is_reward", "critic_when_badly", "reclassify_elsewhere",
+                     "defer_new_exemplars", "bridge_reflexes", "veto_blocked", "replay_runs", "settle_reclaim"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"learner config: {name} must be true or false, got {getattr(self, name)!r}")
         if self.veto_blocked and self.n_inputs != 40:

@@ -251,7 +251,8 @@ class Controller:
         centres = np.zeros((cap, self._config.n_inputs))
         centres[:n] = self._centres[:n]
         self._centres = centres
-        for name, fill in (("_sqnorm", 0.0), ("_weights", 0.0), ("_radius", 0.0), ("_ex_module", -1), ("_ex_judged", -1)):
+        for name, fill in (("_sqnorm", 0.0), ("_weights", 0.0), ("_radius", 0.0), ("_ex_module", -1),
+                           ("_ex_judged", -1)):
             old = getattr(self, name)
             new = np.full(cap, fill, dtype=old.dtype)
             new[:n] = old[:n]
