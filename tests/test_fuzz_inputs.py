@@ -209,6 +209,8 @@ COMMAND_LINES = [
     (["trial", "--plot", "dir.png"], ["--plot", "is a folder"]),
     (["trial", "--world", "nooffice.toml", "--random-start"], ["nooffice.toml", "no region 'office'"]),
     (["trial", "--world", "nosuch.toml"], ["nosuch.toml: no such world file"]),
+    (["trial", "--env-set", "reflexes.track_range_m=-1"], ["--env-set reflexes.track_range_m=-1", "must be a finite number >= 0"]),
+    (["trial", "--env-set", "ir_reading=log"], ["ir_reading must be one of linear, intensity"]),
     # snapshot
     (["snapshot", "--size", "0x0"], ["--size"]),
     (["snapshot", "--size", "10000x10"], ["--size"]),

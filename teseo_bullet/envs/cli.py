@@ -26,6 +26,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", default="trial.png",
                         help="where to write the trajectory plot: .png, .pdf or .svg in an existing folder "
                              "(default: trial.png)")
+    parser.add_argument("--env-set", action="append", default=None, metavar="PATH=VALUE",
+                        help="override one field of the environment's config, e.g. reflexes.track_range_m=0.4 "
+                             "(repeatable; docs/env.md)")
     parser.add_argument("--random-start", action="store_true",
                         help="start from a random free pose in the world's 'office' region")
 
@@ -116,12 +119,14 @@ def main(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
     from teseo_bullet.envs.office import OfficeEnv, OfficeEnvConfig
+    from teseo_bullet.experiments.overrides import apply
     from teseo_bullet.plotting import Trajectory, plot_world
 
+    config = apply(OfficeEnvConfig(), getattr(args, "env_set", None), "--env-set")
     world = load_world(args.world)
     if args.random_start:
-        world.region(OfficeEnvConfig().start_region)  # where random starts are drawn: the world must have it
-    env = OfficeEnv(world=world)
+        world.region(config.start_region)  # where random starts are drawn: the world must have it
+    env = OfficeEnv(world=world, config=config)
     try:
         rec = run_trial(env, seed=args.seed, max_steps=args.max_steps, random_start=args.random_start)
         world = env.world

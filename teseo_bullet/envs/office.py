@@ -45,6 +45,8 @@ class OfficeEnvConfig:
         reflexes: the reflexes' geometry and thresholds (SPEC §6, see ``docs/env.md``).
         goal_decay_m: the goal coding's length scale, g = exp(−d / goal_decay_m) (ours: 3 m);
             the readings' maximum ranges come from ``sim.sensing`` so the two cannot disagree.
+        ir_reading, ir_falloff_m: how an IR range becomes its component, ``"linear"`` (r / 0.6 m)
+            or ``"intensity"`` (one minus a 1 / (r + r0)² intensity; ``SituationConfig``).
         step_m: how far one decision translates, m (paper: 0.25 m).
         start_region: world region that ``random_start`` samples free starts from (ours: "office").
         start_clearance_m: a random start keeps at least this gap, m, between the base and any
@@ -58,6 +60,8 @@ class OfficeEnvConfig:
     reinforcement: ReinforcementConfig = field(default_factory=ReinforcementConfig)
     reflexes: ReflexConfig = field(default_factory=ReflexConfig)
     goal_decay_m: float = 3.0
+    ir_reading: str = "linear"
+    ir_falloff_m: float = 0.1
     step_m: float = 0.25
     start_region: str = "office"
     start_clearance_m: float = 0.05
@@ -78,7 +82,7 @@ class OfficeEnvConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 16:
                 raise ConfigError(f"OfficeEnvConfig.{name}: expected an integer >= 16, got {v!r}")
-        self.situation  # validates goal_decay_m
+        self.situation  # validates goal_decay_m, ir_reading and ir_falloff_m
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> OfficeEnvConfig:
@@ -107,7 +111,8 @@ class OfficeEnvConfig:
         """The 40-vector's scaling, with the sensors' own maximum ranges."""
         s = self.sim.sensing
         return SituationConfig(ir_max_range_m=s.ir_max_range, sonar_max_range_m=s.sonar_max_range,
-                               goal_decay_m=self.goal_decay_m)
+                               goal_decay_m=self.goal_decay_m, ir_reading=self.ir_reading,
+                               ir_falloff_m=self.ir_falloff_m)
 
 
 def _world_from_mapping(entry: Mapping[str, Any]) -> World:

@@ -23,6 +23,7 @@ N_SITUATION = N_IR + N_SONAR + N_GOAL_UNITS  # 40 (paper)
 IR_SLICE = slice(0, N_IR)
 SONAR_SLICE = slice(N_IR, N_IR + N_SONAR)
 GOAL_SLICE = slice(N_IR + N_SONAR, N_SITUATION)
+IR_READINGS = ("linear", "intensity")
 
 
 @dataclass(frozen=True)
@@ -35,17 +36,27 @@ class SituationConfig:
         sonar_max_range_m: sonar maximum range, m (paper: Polaroid 6500, 6.5 m).
         goal_decay_m: length scale of the inverse exponential of the goal distance,
             g = exp(−d / goal_decay_m) (ours: 3 m).
+        ir_reading: how an IR range r becomes a component (ours): ``"linear"``, r / max range;
+            ``"intensity"``, one minus the reflected intensity, which falls as 1 / (r + r0)²,
+            scaled to 0 at contact and 1 at the maximum range (:func:`ir_component`).
+        ir_falloff_m: r0 of the ``"intensity"`` reading, m (ours: 0.1 m).
     """
 
     ir_max_range_m: float = 0.6
     sonar_max_range_m: float = 6.5
     goal_decay_m: float = 3.0
+    ir_reading: str = "linear"
+    ir_falloff_m: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("ir_max_range_m", "sonar_max_range_m", "goal_decay_m"):
+        for name in ("ir_max_range_m", "sonar_max_range_m", "goal_decay_m", "ir_falloff_m"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    and math.isfinite(value) and value > 0):
                 raise ConfigError(f"SituationConfig.{name} must be a finite number > 0, got {value!r}")
+        if self.ir_reading not in IR_READINGS:
+            raise ConfigError(f"SituationConfig.ir_reading must be one of {', '.join(IR_READINGS)}, "
+                              f"got {self.ir_reading!r}")
 
 
 def goal_coding(goal_distance_m: float, cfg: SituationConfig = SituationConfig()) -> np.ndarray:
@@ -63,13 +74,47 @@ def goal_coding(goal_distance_m: float, cfg: SituationConfig = SituationConfig()
     return units.astype(np.float32)
 
 
-def _ring(readings_m: np.ndarray, max_range_m: float, name: str) -> np.ndarray:
+def _checked(readings_m: np.ndarray, name: str) -> np.ndarray:
     r = np.asarray(readings_m, dtype=np.float64)
     if r.shape != (16,):
         raise ValueError(f"{name} readings must have shape (16,), got {r.shape}")
     if not np.all(np.isfinite(r)):
         raise ValueError(f"{name} readings must be finite, got {r}")
-    return np.clip(r / max_range_m, 0.0, 1.0)
+    return r
+
+
+def _ring(readings_m: np.ndarray, max_range_m: float, name: str) -> np.ndarray:
+    return np.clip(_checked(readings_m, name) / max_range_m, 0.0, 1.0)
+
+
+def _falloff(r_m: np.ndarray, cfg: SituationConfig) -> np.ndarray:
+    """Reflected intensity relative to contact's: q(r) = (r0 / (r + r0))²."""
+    return (cfg.ir_falloff_m / (r_m + cfg.ir_falloff_m)) ** 2
+
+
+def ir_component(ir_m: np.ndarray, cfg: SituationConfig = SituationConfig()) -> np.ndarray:
+    """The 16 IR components (float64) of ranges ``ir_m`` in metres, as ``cfg.ir_reading`` says.
+
+    ``"intensity"``: v = (1 − q(r)) / (1 − q(R)), q(r) = (r0 / (r + r0))², R the maximum
+    range, r clipped to [0, R]. v is 0 at contact and 1 at R like the linear reading, but its
+    slope is 2 r0² / (r + r0)³ / (1 − q(R)): with r0 = 0.1 m and R = 0.6 m, 20 /m at contact,
+    2.5 /m at 0.1 m and 0.31 /m at 0.3 m, against the linear reading's 1.67 /m everywhere.
+    """
+    if cfg.ir_reading == "linear":
+        return _ring(ir_m, cfg.ir_max_range_m, "IR")
+    r = np.clip(_checked(ir_m, "IR"), 0.0, cfg.ir_max_range_m)
+    top = 1.0 - float(_falloff(np.float64(cfg.ir_max_range_m), cfg))
+    return np.clip((1.0 - _falloff(r, cfg)) / top, 0.0, 1.0)
+
+
+def ir_ranges_m(v: np.ndarray, cfg: SituationConfig = SituationConfig()) -> np.ndarray:
+    """Inverse of :func:`ir_component`: IR ranges in metres (float64) of components in [0, 1]."""
+    v = np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0)
+    if cfg.ir_reading == "linear":
+        return v * cfg.ir_max_range_m
+    top = 1.0 - float(_falloff(np.float64(cfg.ir_max_range_m), cfg))
+    q = np.maximum(1.0 - v * top, 1e-300)
+    return np.clip(cfg.ir_falloff_m / np.sqrt(q) - cfg.ir_falloff_m, 0.0, cfg.ir_max_range_m)
 
 
 def situation(
@@ -84,7 +129,7 @@ def situation(
     facing the goal, then counter-clockwise (already noisy: noise is the sensor's business).
     """
     x = np.empty(N_SITUATION, dtype=np.float32)
-    x[IR_SLICE] = _ring(ir_m, cfg.ir_max_range_m, "IR")
+    x[IR_SLICE] = ir_component(ir_m, cfg)
     x[SONAR_SLICE] = _ring(sonar_m, cfg.sonar_max_range_m, "sonar")
     x[GOAL_SLICE] = goal_coding(goal_distance_m, cfg)
     return x
@@ -95,4 +140,4 @@ def ranges_m(x: np.ndarray, cfg: SituationConfig = SituationConfig()) -> tuple[n
     x = np.asarray(x, dtype=np.float64)
     if x.shape != (N_SITUATION,):
         raise ValueError(f"a situation must have shape ({N_SITUATION},), got {x.shape}")
-    return x[IR_SLICE] * cfg.ir_max_range_m, x[SONAR_SLICE] * cfg.sonar_max_range_m
+    return ir_ranges_m(x[IR_SLICE], cfg), x[SONAR_SLICE] * cfg.sonar_max_range_m

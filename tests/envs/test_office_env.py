@@ -90,6 +90,30 @@ def test_without_noise_the_seed_does_not_matter():
         e.close()
 
 
+def test_the_ir_reading_changes_the_ir_components_only_and_not_the_reflexes():
+    """The intensity reading is the linear one's ranges re-coded; the reflexes decode the
+    ranges back, so they drive the same route (noise off, 40 reflex steps)."""
+    from teseo_bullet.envs.office import OfficeEnvConfig
+    from teseo_bullet.task.situation import ir_component, ranges_m
+
+    cfg = OfficeEnvConfig(ir_reading="intensity")
+    lin = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
+    inten = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0, config=cfg)
+    try:
+        a, b = rollout(lin, 0, 40), rollout(inten, 0, 40)
+    finally:
+        lin.close()
+        inten.close()
+    assert a.shape == b.shape
+    np.testing.assert_array_equal(a[:, 16:], b[:, 16:])
+    seen = a[:, :16] < 1.0
+    assert seen.any() and not np.array_equal(a[:, :16], b[:, :16])
+    for xa, xb in zip(a, b):
+        ir_m, _ = ranges_m(xa)
+        np.testing.assert_allclose(xb[:16], ir_component(ir_m, cfg.situation), atol=1e-6)
+    np.testing.assert_array_equal(b[:, :16] < 1.0, seen)
+
+
 def test_same_seed_same_observations_bit_for_bit(env):
     a = rollout(env, 7)
     b = rollout(env, 7)

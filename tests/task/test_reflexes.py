@@ -94,6 +94,23 @@ def test_mirror_image_goes_round_by_the_left():
     assert (p.action_deg, p.behaviour) == (67.5, AVOID_COLLISION)
 
 
+@pytest.mark.parametrize("roomy_half, side, action", [
+    ("left", RIGHT, 90.0),    # the left half reads more room: turn left, obstacle on the right
+    ("right", LEFT, -90.0),
+])
+def test_a_symmetric_hit_point_turns_to_the_roomier_half(roomy_half, side, action):
+    # A wall square ahead (IR 15, 0, 1 at 0.3 m): ±45° are blocked and ±67.5° free on both sides,
+    # a tie. Sonars 1 m away on the other half (beyond every lane) leave `roomy_half` the roomier
+    # one. ±67.5° pass the ±22.5° points 0.375 m off, inside the 0.39 m a roomy lane needs, so
+    # avoid collision takes ±90°, one step later on the same side.
+    near = (10, 11, 12) if roomy_half == "left" else (4, 5, 6)
+    x = vector(ir={15: 0.3, 0: 0.3, 1: 0.3}, sonar={k: 1.0 for k in near})
+    r = Reflexes()
+    p = r.propose(x, 5.0)
+    assert r.memory.tracking and r.memory.side == side
+    assert (p.action_deg, p.behaviour) == (action, AVOID_COLLISION)
+
+
 def tracking(side=RIGHT, start=4.0):
     """Reflexes that last moved straight at the goal from 5.25 m and now track a boundary."""
     r = Reflexes()

@@ -68,3 +68,45 @@ def test_bad_inputs_raise():
         goal_coding(-1.0)
     with pytest.raises(ConfigError, match="goal_decay_m"):
         SituationConfig(goal_decay_m=0.0)
+
+
+def test_intensity_reading_on_hand_computed_ranges():
+    # r0 = 0.1, R = 0.6: q(R) = (0.1 / 0.7)^2 = 1/49, so v = (1 - q(r)) * 49/48.
+    # r = 0.1: q = 1/4 -> 0.75 * 49/48 = 0.765625; r = 0.3: q = 1/16 -> 0.9570313;
+    # r = 0.05: q = 4/9 -> (5/9) * 49/48 = 0.5671296; r = 0 -> 0; r >= R -> 1.
+    cfg = SituationConfig(ir_reading="intensity", ir_falloff_m=0.1)
+    ir = np.full(16, 0.6)
+    ir[:5] = [0.0, 0.05, 0.1, 0.3, 0.9]
+    x = situation(ir, np.full(16, 6.5), 10.0, cfg)
+    np.testing.assert_allclose(x[:5], [0.0, 0.5671296, 0.765625, 0.9570313, 1.0], atol=1e-6)
+    assert x[5] == 1.0
+    # The sonar ring and the goal units do not depend on the IR reading.
+    np.testing.assert_array_equal(x[16:], situation(ir, np.full(16, 6.5), 10.0)[16:])
+
+
+def test_intensity_reading_is_inverted_by_ranges_m():
+    cfg = SituationConfig(ir_reading="intensity", ir_falloff_m=0.05)
+    ir = np.linspace(0.0, 0.6, 16)
+    ir_back, _ = ranges_m(situation(ir, np.full(16, 6.5), 1.0, cfg), cfg)
+    np.testing.assert_allclose(ir_back, ir, atol=1e-5)
+    assert ir_back[-1] == pytest.approx(0.6, abs=1e-9)  # nothing in range reads as the maximum range
+
+
+def test_intensity_reading_is_flat_far_and_steep_near():
+    # Its point: a wall 0.3 m away moving 1 cm changes the component 5x less than the linear
+    # reading's 1/60: (q(0.30) - q(0.31)) * 49/48 = (1/16 - 0.01/0.1681) * 49/48 = 0.0030746;
+    # at 5 cm, 3x more: (4/9 - 1/2.56) * 49/48 = 0.0549405.
+    cfg = SituationConfig(ir_reading="intensity")
+    far = situation(np.full(16, 0.31), np.full(16, 6.5), 1.0, cfg)[0] - situation(np.full(16, 0.30), np.full(16, 6.5), 1.0, cfg)[0]
+    near = situation(np.full(16, 0.06), np.full(16, 6.5), 1.0, cfg)[0] - situation(np.full(16, 0.05), np.full(16, 6.5), 1.0, cfg)[0]
+    assert far == pytest.approx(0.0030746, abs=2e-6)
+    assert near == pytest.approx(0.0549405, abs=2e-6)
+
+
+def test_bad_ir_reading_settings_raise():
+    with pytest.raises(ConfigError, match="ir_reading"):
+        SituationConfig(ir_reading="log")
+    with pytest.raises(ConfigError, match="ir_falloff_m"):
+        SituationConfig(ir_falloff_m=0.0)
+    with pytest.raises(ConfigError, match="ir_falloff_m"):
+        SituationConfig(ir_falloff_m=True)
