@@ -211,6 +211,7 @@ COMMAND_LINES = [
     (["trial", "--world", "nosuch.toml"], ["nosuch.toml: no such world file"]),
     (["trial", "--env-set", "reflexes.track_range_m=-1"], ["--env-set reflexes.track_range_m=-1", "must be a finite number >= 0"]),
     (["trial", "--env-set", "ir_reading=log"], ["ir_reading must be one of linear, intensity"]),
+    (["route-probe", "--env-set", "ir_falloff_m=0"], ["--env-set ir_falloff_m=0", "ir_falloff_m must be a finite number > 0"]),
     # snapshot
     (["snapshot", "--size", "0x0"], ["--size"]),
     (["snapshot", "--size", "10000x10"], ["--size"]),

@@ -208,10 +208,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--waypoints", default=None, metavar="X,Y X,Y ...",
                         help="also drive this polyline (m, space-separated points) and report its IR share")
     parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per probe to this new CSV file")
+    parser.add_argument("--env-set", action="append", default=None, metavar="PATH=VALUE",
+                        help="override one field of the environment's config, e.g. reflexes.track_range_m=0.4 "
+                             "(repeatable; docs/env.md)")
 
 
 def main(args: argparse.Namespace) -> int:
-    from teseo_bullet.envs.office import OfficeEnv
+    from teseo_bullet.envs.office import OfficeEnv, OfficeEnvConfig
+    from teseo_bullet.experiments.overrides import apply
     from teseo_bullet.planning import NoPathError, shortest_path
 
     deviations = _numbers(args.deviations, float, "--deviations")
@@ -222,7 +226,8 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--path-clearance: expected a number of metres >= 0, got {args.path_clearance}")
     waypoints = _waypoints(args.waypoints) if args.waypoints else None
     csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
-    env = OfficeEnv(world=args.world)
+    config = apply(OfficeEnvConfig(), getattr(args, "env_set", None), "--env-set")
+    env = OfficeEnv(world=args.world, config=config)
     try:
         world = env.world
         plan = shortest_path(world, world.start[:2], world.goal)
