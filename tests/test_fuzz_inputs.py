@@ -236,6 +236,7 @@ COMMAND_LINES = [
     (["bench", "nothing"], ["invalid choice"]),
     (["bench", "reflexes", "--workers", "0"], ["--workers"]),
     (["bench", "reflexes", "--worlds", "0"], ["--worlds"]),
+    (["bench", "reflexes", "--noise-seeds", "0"], ["--noise-seeds"]),
     (["bench", "reflexes", "--csv", "missing/r.csv"], ["--csv"]),
     (["bench", "reflexes", "--csv", "a_file.txt"], ["--csv", "exists"]),
     (["bench", "reflexes", "--world", "bad\nname.toml"], ["bad name.toml: no such world file"]),

@@ -6,7 +6,10 @@ world's start and from random free starts, and prints what the reflexes must hol
 targets in docs/env.md, "Reflex quality"): the share of trials that reach the goal within the
 step limit, the distribution of (steps × 0.25 m) / shortest path, the trials with a bumper
 contact, the longest run of consecutive emergency stops, the reflexes' own compute time as a
-share of the engine's, and the worst worlds with the command that replays each.
+share of the engine's, the worst worlds with the command that replays each, and, with
+``--noise-seeds N``, how many worlds' own-start routes change length with the sensor and
+odometry noise alone (the learner falls back on the reflexes wherever it leaves its route, so a
+route that doubles with the noise is one it cannot keep).
 Figures are measured, never asserted by a test.
 """
 
@@ -23,15 +26,24 @@ MAX_STEPS = 300  # the env's registered time limit
 
 @dataclass(frozen=True)
 class TrialCase:
-    """One reflex-only trial: a world, and a start (0: the world's own; k > 0: random, seed k)."""
+    """One reflex-only trial: a world, and a start (0: the world's own; k > 0: random, seed k).
+
+    ``noise`` is the noise seed of a trial from the world's own start (a random start's seed is
+    its ``start``).
+    """
 
     world: str
     start: int
+    noise: int = 0
+
+    @property
+    def seed(self) -> int:
+        return self.start if self.start else self.noise
 
     @property
     def replay(self) -> str:
         """The command that replays this trial."""
-        extra = f" --seed {self.start} --random-start" if self.start else " --seed 0"
+        extra = f" --seed {self.start} --random-start" if self.start else f" --seed {self.noise}"
         return f"teseo-bullet trial --world {self.world}{extra}"
 
 
@@ -39,6 +51,7 @@ class TrialCase:
 class TrialResult:
     world: str
     start: int
+    noise: int
     reached: bool
     steps: int
     shortest_m: float
@@ -109,14 +122,14 @@ def run_case(case: TrialCase) -> TrialResult:
         touched.clear()
 
     try:
-        rec = run_trial(env, seed=case.start, max_steps=MAX_STEPS, random_start=case.start > 0, on_step=on_step)
+        rec = run_trial(env, seed=case.seed, max_steps=MAX_STEPS, random_start=case.start > 0, on_step=on_step)
         start_xy = tuple(rec["xy"][0])
         shortest = shortest_path(env.world, start_xy, env.world.goal).length
     finally:
         env.close()
     step = env.config.step_m
     ratio = rec["steps"] * step / shortest if rec["reached"] and shortest > 0 else math.inf
-    return TrialResult(case.world, case.start, bool(rec["reached"]), int(rec["steps"]), float(shortest), float(ratio),
+    return TrialResult(case.world, case.start, case.noise, bool(rec["reached"]), int(rec["steps"]), float(shortest), float(ratio),
                        int(rec["collisions"]), low[0], int(rec["emergencies"]), int(rec["longest_emergency_run"]),
                        spent[0], timer.seconds)
 
@@ -128,15 +141,38 @@ def run_cases(cases: list[TrialCase], workers: int, progress: bool = True) -> li
     return ordered_map(run_case, cases, workers, desc="reflex trials", unit="trial", progress=progress)
 
 
-def cases_for(worlds: list[str], starts: int) -> list[TrialCase]:
-    """Each world's own start, then ``starts − 1`` random starts (seeds 1, 2, …)."""
-    return [TrialCase(w, k) for w in worlds for k in range(starts)]
+def cases_for(worlds: list[str], starts: int, noise_seeds: int = 1) -> list[TrialCase]:
+    """Each world's own start, then ``starts − 1`` random starts (seeds 1, 2, …); then the own
+    start again with noise seeds 1 … ``noise_seeds − 1``."""
+    return [TrialCase(w, k) for w in worlds for k in range(starts)] + \
+        [TrialCase(w, 0, n) for w in worlds for n in range(1, noise_seeds)]
+
+
+SPREAD_FACTOR = 1.5
+
+
+def route_spread(results: list[TrialResult], factor: float = SPREAD_FACTOR) -> list[tuple[str, list[int]]]:
+    """Worlds whose own-start trials (one per noise seed) differ in steps by ``factor`` or more
+    (the longest over the shortest; a trial not reached counts as its step limit), with the
+    steps of each noise seed in order. Worlds benched with a single noise seed are skipped."""
+    own: dict[str, dict[int, int]] = {}
+    for r in results:
+        if r.start == 0:
+            own.setdefault(r.world, {})[r.noise] = r.steps
+    out = []
+    for world, by_noise in own.items():
+        steps = [by_noise[k] for k in sorted(by_noise)]
+        if len(steps) > 1 and max(steps) >= factor * min(steps):
+            out.append((world, steps))
+    return out
 
 
 def summary(results: list[TrialResult]) -> dict[str, Any]:
-    """The figures ``bench reflexes`` prints, as numbers."""
+    """The figures ``bench reflexes`` prints, as numbers (over the first noise seed's trials;
+    ``route_spread`` reads the others)."""
     import numpy as np
 
+    results = [r for r in results if r.noise == 0]
     n = len(results)
     ratios = np.array([r.ratio for r in results if r.reached])
     reflex, engine = sum(r.reflex_s for r in results), sum(r.engine_s for r in results)
@@ -155,6 +191,7 @@ def summary(results: list[TrialResult]) -> dict[str, Any]:
 
 def worst(results: list[TrialResult], k: int = 5) -> list[TrialResult]:
     """The ``k`` worst trials, one per world: not reached first, then by ratio, then contacts."""
+    results = [r for r in results if r.noise == 0]
     by_world: dict[str, TrialResult] = {}
     key = lambda r: (r.reached, -r.ratio if r.reached else -r.steps, -r.longest_emergency_run, -r.collisions)  # noqa: E731
     for r in sorted(results, key=key):
@@ -170,6 +207,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="bench these worlds instead (repeatable: a built-in name, a .toml path or gen:N)")
     parser.add_argument("--starts", type=int, default=4, metavar="K",
                         help="trials per world: its own start, then K-1 random starts (default: 4)")
+    parser.add_argument("--noise-seeds", type=int, default=1, metavar="N",
+                        help="also drive each world's own start with noise seeds 1..N-1 and count the worlds "
+                             f"whose route changes length by {SPREAD_FACTOR:g}x or more (default: 1, off)")
     parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes (default: 2)")
     parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per trial to this CSV file")
 
@@ -182,19 +222,21 @@ def main(args: argparse.Namespace) -> int:
     from teseo_bullet.sim.bench import cpu_name, pybullet_version
     from teseo_bullet.world import load_world
 
-    for name, lo, hi in (("worlds", 1, 10_000), ("starts", 1, 1_000), ("workers", 1, 64), ("first", 0, 2**31 - 1)):
-        checks.integer(f"--{name}", getattr(args, name), lo, hi)
+    for name, lo, hi in (("worlds", 1, 10_000), ("starts", 1, 1_000), ("workers", 1, 64), ("first", 0, 2**31 - 1),
+                         ("noise_seeds", 1, 1_000)):
+        checks.integer(f"--{name.replace('_', '-')}", getattr(args, name), lo, hi)
     csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
     worlds = args.world or [f"gen:{s}" for s in range(args.first, args.first + args.worlds)]
     for w in worlds:
         load_world(w)  # every world checked before any trial
-    cases = cases_for(worlds, args.starts)
+    cases = cases_for(worlds, args.starts, args.noise_seeds)
     t0 = time.perf_counter()
     results = run_cases(cases, args.workers)
     wall = time.perf_counter() - t0
     s = summary(results)
     n = s["trials"]
-    print(f"teseo-bullet bench reflexes: {len(worlds)} worlds × {args.starts} starts = {n} reflex-only trials "
+    extra = f" (+ {len(results) - n} from the own starts with other noise seeds)" if len(results) > n else ""
+    print(f"teseo-bullet bench reflexes: {len(worlds)} worlds × {args.starts} starts = {n} reflex-only trials{extra} "
           f"(limit {MAX_STEPS} steps), {wall:.0f} s on {args.workers} workers")
     print(f"  machine                  {cpu_name()}, {os.cpu_count()} logical CPUs, "
           f"Python {platform.python_version()}, pybullet {pybullet_version()}")
@@ -209,6 +251,11 @@ def main(args: argparse.Namespace) -> int:
     print(f"  longest emergency run    {s['longest_emergency_run']} consecutive stops")
     print(f"  reflexes' compute        {s['reflex_us_per_decision']:.0f} us per decision, "
           f"{s['reflex_share_of_engine']:.1%} of the time inside PyBullet")
+    if args.noise_seeds > 1:
+        spread = route_spread(results)
+        print(f"  route spread             {len(spread)}/{len(worlds)} worlds' own-start routes change length by "
+              f"{SPREAD_FACTOR:g}x or more over {args.noise_seeds} noise seeds"
+              + "".join(f"\n    {w:12s} steps {', '.join(map(str, st))}" for w, st in spread))
     print("  worst worlds:")
     for r in worst(results):
         outcome = f"{r.ratio:.2f} × shortest" if r.reached else f"not reached in {r.steps} steps"

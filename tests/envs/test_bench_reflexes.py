@@ -1,0 +1,38 @@
+"""``bench reflexes``' bookkeeping on hand-made trial results (the trials themselves are benchmarks)."""
+
+import math
+
+from teseo_bullet.envs.bench import TrialCase, TrialResult, cases_for, route_spread, summary, worst
+
+
+def result(world, start, noise, steps, reached=True):
+    ratio = steps * 0.25 / 10.0 if reached else math.inf
+    return TrialResult(world, start, noise, reached, steps, 10.0, ratio, 0, 0, 0, 0, 0.0, 1.0)
+
+
+def test_noise_seeds_repeat_only_the_own_start():
+    cases = cases_for(["a", "b"], starts=2, noise_seeds=3)
+    assert cases == [TrialCase("a", 0), TrialCase("a", 1), TrialCase("b", 0), TrialCase("b", 1),
+                     TrialCase("a", 0, 1), TrialCase("a", 0, 2), TrialCase("b", 0, 1), TrialCase("b", 0, 2)]
+    assert [c.seed for c in cases] == [0, 1, 0, 1, 1, 2, 1, 2]
+    assert TrialCase("a", 0, 2).replay == "teseo-bullet trial --world a --seed 2"
+    assert TrialCase("a", 3).replay == "teseo-bullet trial --world a --seed 3 --random-start"
+    assert cases_for(["a"], starts=2) == [TrialCase("a", 0), TrialCase("a", 1)]
+
+
+def test_route_spread_counts_worlds_whose_route_changes_by_half_or_more():
+    results = [
+        result("a", 0, 0, 39), result("a", 0, 1, 111), result("a", 0, 2, 39),  # 111 / 39 = 2.8
+        result("b", 0, 0, 40), result("b", 0, 1, 59), result("b", 1, 0, 200),  # 59 / 40 = 1.475; random start ignored
+        result("c", 0, 0, 60), result("c", 0, 1, 300, reached=False),           # not reached: its 300 steps
+        result("d", 0, 0, 30),                                                  # one noise seed: skipped
+    ]
+    assert route_spread(results) == [("a", [39, 111, 39]), ("c", [60, 300])]
+    assert route_spread(results, factor=1.4) == [("a", [39, 111, 39]), ("b", [40, 59]), ("c", [60, 300])]
+
+
+def test_summary_and_worst_read_the_first_noise_seed_only():
+    results = [result("a", 0, 0, 40), result("a", 0, 1, 300, reached=False), result("b", 0, 0, 80)]
+    s = summary(results)
+    assert s["trials"] == 2 and s["reached"] == 2
+    assert [r.world for r in worst(results)] == ["b", "a"]
