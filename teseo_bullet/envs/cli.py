@@ -17,6 +17,7 @@ BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
 
 def configure(parser: argparse.ArgumentParser) -> None:
     from teseo_bullet.checks import MAX_SEED, MAX_STEPS
+    from teseo_bullet.experiments.cli_run import add_env_set_option
 
     parser.add_argument("--world", default="office", help="built-in world name or a .toml path (default: office)")
     parser.add_argument("--seed", type=int, default=0,
@@ -26,9 +27,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", default="trial.png",
                         help="where to write the trajectory plot: .png, .pdf or .svg in an existing folder "
                              "(default: trial.png)")
-    parser.add_argument("--env-set", action="append", default=None, metavar="PATH=VALUE",
-                        help="override one field of the environment's config, e.g. reflexes.track_range_m=0.4 "
-                             "(repeatable; docs/env.md)")
+    add_env_set_option(parser)
     parser.add_argument("--random-start", action="store_true",
                         help="start from a random free pose in the world's 'office' region")
 
@@ -118,11 +117,11 @@ def main(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from teseo_bullet.envs.office import OfficeEnv, OfficeEnvConfig
-    from teseo_bullet.experiments.overrides import apply
+    from teseo_bullet.envs.office import OfficeEnv
+    from teseo_bullet.experiments.cli_run import env_config
     from teseo_bullet.plotting import Trajectory, plot_world
 
-    config = apply(OfficeEnvConfig(), getattr(args, "env_set", None), "--env-set")
+    config = env_config(args)
     world = load_world(args.world)
     if args.random_start:
         world.region(config.start_region)  # where random starts are drawn: the world must have it

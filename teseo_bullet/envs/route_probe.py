@@ -195,6 +195,8 @@ def _length(points: np.ndarray) -> float:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    from teseo_bullet.experiments.cli_run import add_env_set_option
+
     parser.add_argument("--world", default="office", help="built-in world name or a .toml path (default: office)")
     parser.add_argument("--deviations", default=",".join(f"{a:g}" for a in DEFAULT_DEVIATIONS), metavar="A,B,...",
                         help="deviations α, degrees relative to the goal direction (default: -90,-67.5,...,90)")
@@ -208,14 +210,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--waypoints", default=None, metavar="X,Y X,Y ...",
                         help="also drive this polyline (m, space-separated points) and report its IR share")
     parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per probe to this new CSV file")
-    parser.add_argument("--env-set", action="append", default=None, metavar="PATH=VALUE",
-                        help="override one field of the environment's config, e.g. reflexes.track_range_m=0.4 "
-                             "(repeatable; docs/env.md)")
+    add_env_set_option(parser)
 
 
 def main(args: argparse.Namespace) -> int:
-    from teseo_bullet.envs.office import OfficeEnv, OfficeEnvConfig
-    from teseo_bullet.experiments.overrides import apply
+    from teseo_bullet.envs.office import OfficeEnv
+    from teseo_bullet.experiments.cli_run import env_config
     from teseo_bullet.planning import NoPathError, shortest_path
 
     deviations = _numbers(args.deviations, float, "--deviations")
@@ -226,8 +226,7 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--path-clearance: expected a number of metres >= 0, got {args.path_clearance}")
     waypoints = _waypoints(args.waypoints) if args.waypoints else None
     csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
-    config = apply(OfficeEnvConfig(), getattr(args, "env_set", None), "--env-set")
-    env = OfficeEnv(world=args.world, config=config)
+    env = OfficeEnv(world=args.world, config=env_config(args))
     try:
         world = env.world
         plan = shortest_path(world, world.start[:2], world.goal)

@@ -21,9 +21,22 @@ def add_override_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--learner-set", action="append", default=None, metavar="KEY=VALUE",
                         help="override one field of the learner preset, e.g. k_z=-1 or growth_overlap=centre "
                              "(repeatable; fields in docs/learner.md)")
+    add_env_set_option(parser)
+
+
+def add_env_set_option(parser: argparse.ArgumentParser) -> None:
+    """``--env-set`` alone (also on ``trial`` and ``route-probe``, which drive no learner)."""
     parser.add_argument("--env-set", action="append", default=None, metavar="PATH=VALUE",
                         help="override one field of the environment's config, e.g. reinforcement.clearance_m=0.2 "
                              "(repeatable; docs/env.md)")
+
+
+def env_config(args: argparse.Namespace):
+    """The environment's config with ``--env-set`` applied (checked; creates nothing)."""
+    from teseo_bullet.envs.office import OfficeEnvConfig
+    from teseo_bullet.experiments.overrides import apply
+
+    return apply(OfficeEnvConfig(), args.env_set, "--env-set")
 
 
 def add_resume_options(parser: argparse.ArgumentParser, what: str, kept: str) -> None:
@@ -37,7 +50,6 @@ def add_resume_options(parser: argparse.ArgumentParser, what: str, kept: str) ->
 
 def configured(args: argparse.Namespace) -> tuple:
     """(env config, learner config) from --learner, --learner-set and --env-set (checked; creates nothing)."""
-    from teseo_bullet.envs.office import OfficeEnvConfig
     from teseo_bullet.experiments.overrides import apply
     from teseo_bullet.learner import learner_preset
 
@@ -46,8 +58,7 @@ def configured(args: argparse.Namespace) -> tuple:
     except ConfigError as exc:
         raise ConfigError(f"--learner: {exc}") from None
     learner = apply(learner, args.learner_set, "--learner-set")
-    env = apply(OfficeEnvConfig(), args.env_set, "--env-set")
-    return env, learner
+    return env_config(args), learner
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

@@ -92,6 +92,11 @@ def _falloff(r_m: np.ndarray, cfg: SituationConfig) -> np.ndarray:
     return (cfg.ir_falloff_m / (r_m + cfg.ir_falloff_m)) ** 2
 
 
+def _falloff_span(cfg: SituationConfig) -> float:
+    """1 − q(R): the intensity reading's value at the maximum range before scaling to 1."""
+    return 1.0 - float(_falloff(np.float64(cfg.ir_max_range_m), cfg))
+
+
 def ir_component(ir_m: np.ndarray, cfg: SituationConfig = SituationConfig()) -> np.ndarray:
     """The 16 IR components (float64) of ranges ``ir_m`` in metres, as ``cfg.ir_reading`` says.
 
@@ -103,8 +108,7 @@ def ir_component(ir_m: np.ndarray, cfg: SituationConfig = SituationConfig()) -> 
     if cfg.ir_reading == "linear":
         return _ring(ir_m, cfg.ir_max_range_m, "IR")
     r = np.clip(_checked(ir_m, "IR"), 0.0, cfg.ir_max_range_m)
-    top = 1.0 - float(_falloff(np.float64(cfg.ir_max_range_m), cfg))
-    return np.clip((1.0 - _falloff(r, cfg)) / top, 0.0, 1.0)
+    return np.clip((1.0 - _falloff(r, cfg)) / _falloff_span(cfg), 0.0, 1.0)
 
 
 def ir_ranges_m(v: np.ndarray, cfg: SituationConfig = SituationConfig()) -> np.ndarray:
@@ -112,8 +116,7 @@ def ir_ranges_m(v: np.ndarray, cfg: SituationConfig = SituationConfig()) -> np.n
     v = np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0)
     if cfg.ir_reading == "linear":
         return v * cfg.ir_max_range_m
-    top = 1.0 - float(_falloff(np.float64(cfg.ir_max_range_m), cfg))
-    q = np.maximum(1.0 - v * top, 1e-300)
+    q = np.maximum(1.0 - v * _falloff_span(cfg), 1e-300)
     return np.clip(cfg.ir_falloff_m / np.sqrt(q) - cfg.ir_falloff_m, 0.0, cfg.ir_max_range_m)
 
 
