@@ -7,12 +7,14 @@ Column names are those of the dataset layout (``datasets/README.md``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from teseo_bullet.angles import wrap_deg
 from teseo_bullet.paper import PAPER_TABLE1
 from teseo_bullet.nomad import ROBOT_RADIUS_M
 
@@ -116,6 +118,42 @@ def reflex_share(steps: pd.DataFrame) -> pd.DataFrame:
     out = pd.DataFrame({"steps": g.size(), "reflex_steps": g.sum().astype(np.int64)})
     out["reflex_share"] = out["reflex_steps"] / out["steps"]
     return out.reset_index()
+
+
+def reflex_consistency(steps: pd.DataFrame, *, radius_m: float = 0.01, reference_trial: int = 1) -> pd.DataFrame:
+    """How often the reflexes propose another action at a place they proposed one before.
+
+    The network copies the reflexes' choice into a field; that copy is a rule of the situation
+    only if the reflexes would choose the same again there. For every step of a later trial of a
+    run whose sensed position (``x``, ``y``, before the move) lies within ``radius_m`` of a step
+    of ``reference_trial``, the two ``reflex_action_deg`` are compared (the reflexes propose at
+    every step, whoever acts). Returns one row per (run, trial) after the reference: ``steps``,
+    ``matched`` (steps with such a place) and ``differs`` (of those, with another proposal),
+    ``differs_share`` (NaN where nothing matched).
+    """
+    _require(steps, ["run", "trial", "x", "y", "reflex_action_deg"], "reflex_consistency")
+    if not (math.isfinite(radius_m) and radius_m > 0.0):
+        raise ValueError(f"radius_m must be a positive finite distance, got {radius_m!r}")
+    rows = []
+    for run, r in steps.groupby("run", sort=True):
+        ref = r[r["trial"] == reference_trial]
+        p = ref[["x", "y"]].to_numpy(np.float64)
+        a = ref["reflex_action_deg"].to_numpy(np.float64)
+        for trial, q in r[r["trial"] > reference_trial].groupby("trial", sort=True):
+            matched = differs = 0
+            if len(p):
+                xy = q[["x", "y"]].to_numpy(np.float64)
+                dist = np.hypot(xy[:, None, 0] - p[None, :, 0], xy[:, None, 1] - p[None, :, 1])
+                k = dist.argmin(axis=1)
+                near = dist[np.arange(len(xy)), k] <= radius_m
+                turn = np.abs(wrap_deg(q["reflex_action_deg"].to_numpy(np.float64)[near] - a[k[near]]))
+                matched, differs = int(near.sum()), int((turn > 1e-3).sum())
+            rows.append({"run": run, "trial": trial, "steps": len(q), "matched": matched, "differs": differs})
+    out = pd.DataFrame(rows, columns=["run", "trial", "steps", "matched", "differs"])
+    for c in ("run", "trial", "steps", "matched", "differs"):
+        out[c] = out[c].astype(np.int64)
+    out["differs_share"] = out["differs"] / out["matched"].where(out["matched"] > 0)
+    return out
 
 
 def trajectory(steps: pd.DataFrame, trials: pd.DataFrame, run: int, trial: int) -> pd.DataFrame:

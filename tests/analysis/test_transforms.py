@@ -241,3 +241,29 @@ def test_run_learning_on_hand_made_trials():
     # fewer trials than late_from: the last trial stands for the late ones
     few = T.run_learning(pd.DataFrame(rows), late_from=10).set_index("run")
     assert few.loc[0, "steps_late"] == 48 and few.loc[1, "steps_late"] == 65
+
+
+def test_reflex_consistency_by_hand():
+    # run 0: trial 1 at (0, 0) proposing 0° and at (1, 0) proposing 90°; trial 2 passes 5 mm
+    # from the first place proposing 0° (same), 8 mm from the second proposing −270° (the same
+    # direction, wrapped) and 5 cm from it proposing 22.5° (too far to compare); trial 3 is at
+    # the second place proposing 112.5° (differs). Run 1 has no trial 1 to compare with.
+    steps = pd.DataFrame(
+        {
+            "run": [0, 0, 0, 0, 0, 0, 1],
+            "trial": [1, 1, 2, 2, 2, 3, 2],
+            "x": [0.0, 1.0, 0.005, 1.0, 1.05, 1.0, 0.0],
+            "y": [0.0, 0.0, 0.0, 0.008, 0.0, 0.0, 0.0],
+            "reflex_action_deg": [0.0, 90.0, 0.0, -270.0, 22.5, 112.5, 0.0],
+        }
+    )
+    out = T.reflex_consistency(steps)
+    assert out[["run", "trial", "steps", "matched", "differs"]].values.tolist() == [
+        [0, 2, 3, 2, 0], [0, 3, 1, 1, 1], [1, 2, 1, 0, 0]]
+    np.testing.assert_allclose(out["differs_share"].to_numpy()[:2], [0.0, 1.0])
+    assert math.isnan(out["differs_share"].iloc[2])
+    # a 6 cm radius also takes trial 2's third step, nearest the second place
+    wide = T.reflex_consistency(steps, radius_m=0.06)
+    assert wide.loc[0, ["matched", "differs"]].tolist() == [3, 1]
+    with pytest.raises(ValueError, match="radius_m"):
+        T.reflex_consistency(steps, radius_m=0.0)
