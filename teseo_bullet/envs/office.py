@@ -25,8 +25,13 @@ from teseo_bullet.sim.config import OdometryConfig, SimConfig, flat_from_dict
 from teseo_bullet.sim.types import Pose, wrap_angle
 from teseo_bullet.task.reflexes import ReflexConfig, Reflexes
 from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, reinforcement
-from teseo_bullet.task.situation import N_SITUATION, SONAR_SLICE, SituationConfig, situation
+from teseo_bullet.task.situation import IR_SLICE, N_SITUATION, SONAR_SLICE, SituationConfig, situation
 from teseo_bullet.world import ROBOT_RADIUS, World, load_world
+
+
+#: ``OfficeEnvConfig.hide_from_agent``: the 40-vector's components each value hides.
+HIDDEN_RANGES: dict[str, slice] = {"none": slice(0, 0), "ir": IR_SLICE, "sonar": SONAR_SLICE,
+                                   "ranges": slice(IR_SLICE.start, SONAR_SLICE.stop)}
 
 
 @dataclass(frozen=True)
@@ -47,6 +52,11 @@ class OfficeEnvConfig:
             the readings' maximum ranges come from ``sim.sensing`` so the two cannot disagree.
         ir_reading, ir_falloff_m: how an IR range becomes its component, ``"linear"`` (r / 0.6 m)
             or ``"intensity"`` (one minus a 1 / (r + r0)² intensity; ``SituationConfig``).
+        hide_from_agent: ranges the observation reports as "nothing seen" (1), while the
+            reflexes still read them: ``"none"``, ``"ir"``, ``"sonar"`` or ``"ranges"`` (both);
+            a diagnostic of what the learner needs (ours: ``"none"``).
+        reflexes_noiseless: the reflexes read a second, noiseless sensing of the same pose; the
+            observation, z and b̂ keep the noisy one (a diagnostic; ours: False).
         step_m: how far one decision translates, m (paper: 0.25 m).
         start_region: world region that ``random_start`` samples free starts from (ours: "office").
         start_clearance_m: a random start keeps at least this gap, m, between the base and any
@@ -62,6 +72,8 @@ class OfficeEnvConfig:
     goal_decay_m: float = 3.0
     ir_reading: str = "linear"
     ir_falloff_m: float = 0.1
+    hide_from_agent: str = "none"
+    reflexes_noiseless: bool = False
     step_m: float = 0.25
     start_region: str = "office"
     start_clearance_m: float = 0.05
@@ -82,6 +94,11 @@ class OfficeEnvConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 16:
                 raise ConfigError(f"OfficeEnvConfig.{name}: expected an integer >= 16, got {v!r}")
+        if self.hide_from_agent not in HIDDEN_RANGES:
+            raise ConfigError(f"OfficeEnvConfig.hide_from_agent: expected one of {', '.join(HIDDEN_RANGES)}, "
+                              f"got {self.hide_from_agent!r}")
+        if not isinstance(self.reflexes_noiseless, bool):
+            raise ConfigError(f"OfficeEnvConfig.reflexes_noiseless: expected true or false, got {self.reflexes_noiseless!r}")
         self.situation  # validates goal_decay_m, ir_reading and ir_falloff_m
 
     @classmethod
@@ -326,7 +343,11 @@ class OfficeEnv(gym.Env):
         emergency = bool(outcome.emergency) if outcome is not None else False
         bumpers = int(outcome.bumpers) if outcome is not None else int(readings.bumpers)
         z = reinforcement(alpha_deg, facing, collision, emergency, rc)
-        proposal = self._reflexes.propose(x, d)
+        x_reflexes = x
+        if self.config.reflexes_noiseless:
+            clean = self._sim.sense(None)
+            x_reflexes = situation(clean.ir, clean.sonar, d, self._situation_config)
+        proposal = self._reflexes.propose(x_reflexes, d)
         true = self._sim.true_pose()
         odo = self._odometry.pose
         reached = math.hypot(true.x - self._goal[0], true.y - self._goal[1]) <= self.world.goal_radius
@@ -341,6 +362,10 @@ class OfficeEnv(gym.Env):
             "b_estimate": b_estimate(d, float(x[SONAR_SLICE][0]), rc, front_range_m=float(readings.sonar[0])),
             "reached": reached,
         }
+        hidden = HIDDEN_RANGES[self.config.hide_from_agent]
+        if hidden.stop > hidden.start:
+            x = x.copy()
+            x[hidden] = 1.0
         return x, z, info
 
     # -- Gymnasium API ---------------------------------------------------------------------

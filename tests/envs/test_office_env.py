@@ -246,3 +246,61 @@ def test_reflexes_reach_the_goal_from_the_office_start(env):
 def test_reflexes_reach_the_goal_from_90_percent_of_random_starts(env):
     reached = [run_trial(env, seed=s, max_steps=300, random_start=True)["reached"] for s in range(50)]
     assert sum(reached) >= 45, f"reached from {sum(reached)} of 50 random starts"
+
+
+def _poses(env, seed, n):
+    obs, info = env.reset(seed=seed)
+    poses, seen = [(info["x"], info["y"])], [obs]
+    for _ in range(n):
+        obs, z, term, trunc, info = env.step([info["reflex_action"]])
+        poses.append((info["x"], info["y"]))
+        seen.append(obs)
+        if term:
+            break
+    return np.asarray(poses), np.stack(seen)
+
+
+@pytest.mark.parametrize("hidden, cols", [("ir", slice(0, 16)), ("ranges", slice(0, 32))])
+def test_hidden_ranges_read_nothing_seen_and_the_reflexes_still_see_them(hidden, cols):
+    from teseo_bullet.envs.office import OfficeEnvConfig
+
+    plain = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
+    blind = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0, config=OfficeEnvConfig(hide_from_agent=hidden))
+    try:
+        (pa, a), (pb, b) = _poses(plain, 0, 30), _poses(blind, 0, 30)
+    finally:
+        plain.close()
+        blind.close()
+    np.testing.assert_array_equal(pa, pb)          # the same route: the reflexes read every range
+    assert (a[:, cols] < 1.0).any()
+    np.testing.assert_array_equal(b[:, cols], 1.0)
+    rest = np.ones(40, dtype=bool)
+    rest[cols] = False
+    np.testing.assert_array_equal(a[:, rest], b[:, rest])
+
+
+def test_noiseless_reflexes_drive_the_noise_free_route_under_sensor_noise():
+    from teseo_bullet.envs.office import OfficeEnvConfig
+
+    clean = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
+    noisy = OfficeEnv(odometry_noise=0.0, config=OfficeEnvConfig(reflexes_noiseless=True))
+    plain = OfficeEnv(odometry_noise=0.0)
+    try:
+        (pc, c), (pn, n), (pp, _) = _poses(clean, 3, 40), _poses(noisy, 3, 40), _poses(plain, 3, 40)
+    finally:
+        clean.close()
+        noisy.close()
+        plain.close()
+    np.testing.assert_array_equal(pc, pn)
+    assert not np.array_equal(c, n)               # the agent's observation keeps the noise
+    assert pp.shape != pc.shape or not np.array_equal(pp, pc)   # noisy reflexes part from it
+
+
+@pytest.mark.parametrize("field, value", [("hide_from_agent", "lidar"), ("hide_from_agent", 1),
+                                          ("reflexes_noiseless", "yes")])
+def test_the_diagnostic_options_are_checked(field, value):
+    from teseo_bullet.envs.office import OfficeEnvConfig
+    from teseo_bullet.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=field):
+        OfficeEnvConfig(**{field: value})
