@@ -132,7 +132,8 @@ def reflex_consistency(steps: pd.DataFrame, *, radius_m: float = 0.01, reference
     ``differs_share`` (NaN where nothing matched).
     """
     _require(steps, ["run", "trial", "x", "y", "reflex_action_deg"], "reflex_consistency")
-    if not (math.isfinite(radius_m) and radius_m > 0.0):
+    if (isinstance(radius_m, bool) or not isinstance(radius_m, (int, float))
+            or not (math.isfinite(radius_m) and radius_m > 0)):
         raise ValueError(f"radius_m must be a positive finite distance, got {radius_m!r}")
     rows = []
     for run, r in steps.groupby("run", sort=True):

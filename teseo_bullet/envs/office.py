@@ -94,7 +94,7 @@ class OfficeEnvConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 16:
                 raise ConfigError(f"OfficeEnvConfig.{name}: expected an integer >= 16, got {v!r}")
-        if self.hide_from_agent not in HIDDEN_RANGES:
+        if not isinstance(self.hide_from_agent, str) or self.hide_from_agent not in HIDDEN_RANGES:
             raise ConfigError(f"OfficeEnvConfig.hide_from_agent: expected one of {', '.join(HIDDEN_RANGES)}, "
                               f"got {self.hide_from_agent!r}")
         if not isinstance(self.reflexes_noiseless, bool):

@@ -265,5 +265,6 @@ def test_reflex_consistency_by_hand():
     # a 6 cm radius also takes trial 2's third step, nearest the second place
     wide = T.reflex_consistency(steps, radius_m=0.06)
     assert wide.loc[0, ["matched", "differs"]].tolist() == [3, 1]
-    with pytest.raises(ValueError, match="radius_m"):
-        T.reflex_consistency(steps, radius_m=0.0)
+    for bad in (0.0, float("nan"), "1", True):
+        with pytest.raises(ValueError, match="radius_m"):
+            T.reflex_consistency(steps, radius_m=bad)

@@ -297,6 +297,7 @@ def test_noiseless_reflexes_drive_the_noise_free_route_under_sensor_noise():
 
 
 @pytest.mark.parametrize("field, value", [("hide_from_agent", "lidar"), ("hide_from_agent", 1),
+                                          ("hide_from_agent", ["ir"]),
                                           ("reflexes_noiseless", "yes")])
 def test_the_diagnostic_options_are_checked(field, value):
     from teseo_bullet.envs.office import OfficeEnvConfig
