@@ -362,10 +362,9 @@ class OfficeEnv(gym.Env):
             "b_estimate": b_estimate(d, float(x[SONAR_SLICE][0]), rc, front_range_m=float(readings.sonar[0])),
             "reached": reached,
         }
-        hidden = HIDDEN_RANGES[self.config.hide_from_agent]
-        if hidden.stop > hidden.start:
+        if self.config.hide_from_agent != "none":
             x = x.copy()
-            x[hidden] = 1.0
+            x[HIDDEN_RANGES[self.config.hide_from_agent]] = 1.0
         return x, z, info
 
     # -- Gymnasium API ---------------------------------------------------------------------

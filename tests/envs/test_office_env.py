@@ -30,16 +30,22 @@ def env():
     e.close()
 
 
-def rollout(env, seed, n=25, actions=None):
+def drive(env, seed, n=25, actions=None):
+    """(true x, y before each step and after the last, observations), reflex-driven by default."""
     obs, info = env.reset(seed=seed)
-    out = [obs]
+    poses, out = [(info["x"], info["y"])], [obs]
     for i in range(n):
         a = [info["reflex_action"]] if actions is None else [actions[i]]
         obs, z, term, trunc, info = env.step(a)
+        poses.append((info["x"], info["y"]))
         out.append(obs)
         if term:
             break
-    return np.stack(out)
+    return np.asarray(poses), np.stack(out)
+
+
+def rollout(env, seed, n=25, actions=None):
+    return drive(env, seed, n, actions)[1]
 
 
 @pytest.mark.parametrize("render_mode", [None, "rgb_array"])
@@ -248,18 +254,6 @@ def test_reflexes_reach_the_goal_from_90_percent_of_random_starts(env):
     assert sum(reached) >= 45, f"reached from {sum(reached)} of 50 random starts"
 
 
-def _poses(env, seed, n):
-    obs, info = env.reset(seed=seed)
-    poses, seen = [(info["x"], info["y"])], [obs]
-    for _ in range(n):
-        obs, z, term, trunc, info = env.step([info["reflex_action"]])
-        poses.append((info["x"], info["y"]))
-        seen.append(obs)
-        if term:
-            break
-    return np.asarray(poses), np.stack(seen)
-
-
 @pytest.mark.parametrize("hidden, cols", [("ir", slice(0, 16)), ("ranges", slice(0, 32))])
 def test_hidden_ranges_read_nothing_seen_and_the_reflexes_still_see_them(hidden, cols):
     from teseo_bullet.envs.office import OfficeEnvConfig
@@ -267,7 +261,7 @@ def test_hidden_ranges_read_nothing_seen_and_the_reflexes_still_see_them(hidden,
     plain = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0)
     blind = OfficeEnv(sensor_noise=0.0, odometry_noise=0.0, config=OfficeEnvConfig(hide_from_agent=hidden))
     try:
-        (pa, a), (pb, b) = _poses(plain, 0, 30), _poses(blind, 0, 30)
+        (pa, a), (pb, b) = drive(plain, 0, 30), drive(blind, 0, 30)
     finally:
         plain.close()
         blind.close()
@@ -286,7 +280,7 @@ def test_noiseless_reflexes_drive_the_noise_free_route_under_sensor_noise():
     noisy = OfficeEnv(odometry_noise=0.0, config=OfficeEnvConfig(reflexes_noiseless=True))
     plain = OfficeEnv(odometry_noise=0.0)
     try:
-        (pc, c), (pn, n), (pp, _) = _poses(clean, 3, 40), _poses(noisy, 3, 40), _poses(plain, 3, 40)
+        (pc, c), (pn, n), (pp, _) = drive(clean, 3, 40), drive(noisy, 3, 40), drive(plain, 3, 40)
     finally:
         clean.close()
         noisy.close()
