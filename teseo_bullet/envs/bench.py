@@ -35,6 +35,7 @@ class TrialCase:
     world: str
     start: int
     noise: int = 0
+    env_set: tuple[str, ...] = ()  # ``--env-set PATH=VALUE`` items, applied to the default env config
 
     @property
     def seed(self) -> int:
@@ -44,6 +45,7 @@ class TrialCase:
     def replay(self) -> str:
         """The command that replays this trial."""
         extra = f" --seed {self.start} --random-start" if self.start else f" --seed {self.noise}"
+        extra += "".join(f" --env-set {item}" for item in self.env_set)
         return f"teseo-bullet trial --world {self.world}{extra}"
 
 
@@ -75,11 +77,12 @@ def nearest_obstacle_index(world: Any, x: float, y: float) -> int:
 def run_case(case: TrialCase) -> TrialResult:
     """Drive one reflex-only trial and measure it (in a fresh env: worker processes call this)."""
     from teseo_bullet.envs.cli import run_trial
-    from teseo_bullet.envs.office import OfficeEnv
+    from teseo_bullet.envs.office import OfficeEnv, OfficeEnvConfig
+    from teseo_bullet.experiments.overrides import apply
     from teseo_bullet.planning import shortest_path
     from teseo_bullet.sim.simulation import EngineTimer
 
-    env = OfficeEnv(world=case.world)
+    env = OfficeEnv(world=case.world, config=apply(OfficeEnvConfig(), list(case.env_set), "--env-set"))
     timer = EngineTimer()
     env._sim._engine.instrument(timer)
     reflexes = env._reflexes
@@ -141,11 +144,11 @@ def run_cases(cases: list[TrialCase], workers: int, progress: bool = True) -> li
     return ordered_map(run_case, cases, workers, desc="reflex trials", unit="trial", progress=progress)
 
 
-def cases_for(worlds: list[str], starts: int, noise_seeds: int = 1) -> list[TrialCase]:
+def cases_for(worlds: list[str], starts: int, noise_seeds: int = 1, env_set: tuple[str, ...] = ()) -> list[TrialCase]:
     """Each world's own start, then ``starts − 1`` random starts (seeds 1, 2, …); then the own
-    start again with noise seeds 1 … ``noise_seeds − 1``."""
-    return [TrialCase(w, k) for w in worlds for k in range(starts)] + \
-        [TrialCase(w, 0, n) for w in worlds for n in range(1, noise_seeds)]
+    start again with noise seeds 1 … ``noise_seeds − 1``; each with the ``--env-set`` items."""
+    return [TrialCase(w, k, 0, env_set) for w in worlds for k in range(starts)] + \
+        [TrialCase(w, 0, n, env_set) for w in worlds for n in range(1, noise_seeds)]
 
 
 SPREAD_FACTOR = 1.5
@@ -212,6 +215,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              f"whose route changes length by {SPREAD_FACTOR:g}x or more (default: 1, off)")
     parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes (default: 2)")
     parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per trial to this CSV file")
+    from teseo_bullet.experiments.cli_run import add_env_set_option
+
+    add_env_set_option(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -226,10 +232,14 @@ def main(args: argparse.Namespace) -> int:
                          ("noise_seeds", 1, 1_000)):
         checks.integer(f"--{name.replace('_', '-')}", getattr(args, name), lo, hi)
     csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
+    from teseo_bullet.experiments.cli_run import env_config
+
+    env_config(args)  # every --env-set item checked before any trial
+    env_set = tuple(args.env_set or ())
     worlds = args.world or [f"gen:{s}" for s in range(args.first, args.first + args.worlds)]
     for w in worlds:
         load_world(w)  # every world checked before any trial
-    cases = cases_for(worlds, args.starts, args.noise_seeds)
+    cases = cases_for(worlds, args.starts, args.noise_seeds, env_set)
     t0 = time.perf_counter()
     results = run_cases(cases, args.workers)
     wall = time.perf_counter() - t0
@@ -240,6 +250,8 @@ def main(args: argparse.Namespace) -> int:
           f"(limit {MAX_STEPS} steps), {wall:.0f} s on {args.workers} workers")
     print(f"  machine                  {cpu_name()}, {os.cpu_count()} logical CPUs, "
           f"Python {platform.python_version()}, pybullet {pybullet_version()}")
+    if env_set:
+        print(f"  env config               the default with {', '.join(env_set)}")
     print(f"  reached the goal         {s['reached']}/{n} ({s['reached'] / n:.1%})")
     q = s["ratio_quantiles"]
     if q:

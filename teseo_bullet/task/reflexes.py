@@ -18,7 +18,9 @@ free of traps (the leave rule of Lumelsky and Stepanov's Bug algorithms):
   one; round convex corners (even a 5 cm door frame) and out of concave pockets alike. It
   lets go when the robot is closer to the goal than at the hit point and the goal lane is
   free; closer but blocked is a new hit point. Having gone round a closed boundary (an
-  island), it leaves where that boundary came nearest the goal (Bug1).
+  island), it leaves where that boundary came nearest the goal (Bug1). It also lets go, not
+  much farther than the hit point, when the goal lane is open far ahead (clear-view leave,
+  ours).
 
 Last, a *corner shield* (ours) checks the chosen direction: where one beam sees an obstacle
 near and its neighbour sees nothing, the obstacle's edge lies unseen between them, and a
@@ -133,6 +135,16 @@ class ReflexConfig:
             it off). Wedged in a gap the emergency routine refuses, felt contact points leave
             no lane free, and the most-room choice returned to refused moves 24 times in a row
             (``gen:68``, start 3).
+        clear_leave_m: *clear-view leave* (ours): boundary tracking also lets go when the goal
+            lane, widened by ``comfort_margin_m``, holds no sensed or felt point for this far
+            beyond the base (or up to the goal, if nearer) and the robot is less than half of
+            it farther from the goal than at the hit point (0 turns it off; ours: 4 m). The Bug
+            rule alone lets go only closer than the hit point: a robot tracking its way out of a
+            dead end whose hit point lies nearer the goal than the way out (``office``'s strip
+            and door) follows the next wall away from the goal until it is that near again.
+            After a clear-view leave the next hit point is at least half this closer than the
+            one before, so the rule cannot cycle; should it not be (a view the sensors got
+            wrong), the rule is off for the rest of the trial.
     """
 
     robot_radius_m: float = ROBOT_RADIUS_M
@@ -154,6 +166,7 @@ class ReflexConfig:
     felt_stop_range_m: float = 0.15
     felt_contact_range_m: float = 0.02
     back_out_after: int = 3
+    clear_leave_m: float = 4.0
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
@@ -361,6 +374,8 @@ class Reflexes:
         self._bearing = 0.0  # dead-reckoned bearing of the robot seen from the goal, rad, arbitrary origin
         self._decisions = 0
         self._felt: list[tuple[float, float, int]] = []  # goal-centred x, y (m) and the decision that felt it
+        self._view_ok = True  # the clear-view leave is allowed (until one fails, this trial)
+        self._view_hit_m: float | None = None  # the hit distance of a boundary left by a clear view
         self.felt = np.zeros((0, 2))  # the felt obstacles at the last proposal, in its robot frame (m)
 
     def note_action(self, action_deg: float, stopped: bool = False, contacts_deg: tuple[float, ...] = (),
@@ -466,10 +481,21 @@ class Reflexes:
             math.dist(mem.leave_point, here) < cfg.loop_radius_m
         if mem.tracking and (d < mem.start_distance_m - cfg.leave_margin_m or at_leave_point):
             mem.tracking = False
+        elif mem.tracking and self._clear_view(points, geometry, free, d):
+            # Clear-view leave (ours): the goal lane is open far ahead and the robot has not
+            # strayed far from the hit point's distance.
+            self._view_hit_m = mem.start_distance_m
+            mem.tracking = False
         chosen: int | None
         if not mem.tracking and not free[0]:
             # The hit point: avoid collision takes the free direction nearest the goal, and
             # that choice fixes, once, the side boundary tracking will keep the obstacle on.
+            if self._view_hit_m is not None:
+                # The first hit after a clear-view leave must be half the view closer than the
+                # hit before it; if not, the view was wrong and the Bug rule alone goes on.
+                if d > self._view_hit_m - 0.5 * cfg.clear_leave_m:
+                    self._view_ok = False
+                self._view_hit_m = None
             self.memory = mem = BoundaryMemory(tracking=True, side=self._choose_side(free, x),
                                                start_distance_m=d, steps=1, path=[here], courses=[course])
             chosen = first_free(closest_order(0, -mem.side), free, roomy, slack=2)
@@ -510,6 +536,24 @@ class Reflexes:
         self._last_goal_distance_m = d
         self._stopped = False
         return ReflexProposal(action_deg=action, behaviour=behaviour)
+
+    def _clear_view(self, points: np.ndarray, geometry: tuple[np.ndarray, np.ndarray] | None,
+                    free: np.ndarray, goal_distance_m: float) -> bool:
+        """The clear-view leave's test (``ReflexConfig.clear_leave_m``): the goal lane, with the
+        comfort margin, holds no sensed or felt point within the view's reach (or the goal's,
+        if nearer), and the robot is less than half the view farther from the goal than at the
+        hit point."""
+        cfg = self.config
+        if cfg.clear_leave_m <= 0 or not self._view_ok or not free[0]:
+            return False
+        if goal_distance_m >= self.memory.start_distance_m + 0.5 * cfg.clear_leave_m:
+            return False
+        if geometry is None:
+            return True
+        along, across = geometry[0][:, 0], geometry[1][:, 0]
+        reach = cfg.robot_radius_m + min(cfg.clear_leave_m, goal_distance_m)
+        in_lane = (across < cfg.robot_radius_m + cfg.comfort_margin_m) & (along > 0) & (along < reach)
+        return not bool(np.any(in_lane))
 
     def _back_out(self, points: np.ndarray, geometry: tuple[np.ndarray, np.ndarray] | None,
                   heading: float | None) -> int | None:

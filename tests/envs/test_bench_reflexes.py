@@ -36,3 +36,23 @@ def test_summary_and_worst_read_the_first_noise_seed_only():
     s = summary(results)
     assert s["trials"] == 2 and s["reached"] == 2
     assert [r.world for r in worst(results)] == ["b", "a"]
+
+
+def test_env_set_items_reach_every_case_and_its_replay():
+    items = ("reflexes.clear_leave_m=0", "sim.sensing.ir_noise_std=0")
+    cases = cases_for(["a"], starts=2, noise_seeds=2, env_set=items)
+    assert [c.env_set for c in cases] == [items] * 3
+    assert cases[1].replay == ("teseo-bullet trial --world a --seed 1 --random-start"
+                               " --env-set reflexes.clear_leave_m=0 --env-set sim.sensing.ir_noise_std=0")
+
+
+def test_a_bad_env_set_item_is_one_line_and_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "teseo_bullet.cli", "bench", "reflexes", "--worlds", "1",
+                          "--env-set", "reflexes.clear_leave_m=-1"], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 2, out.stderr
+    assert "clear_leave_m" in out.stderr and "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []

@@ -235,10 +235,10 @@ size = [0.7, 0.7]
 height = 0.45
 """ + WALLS
 
-# The chapter's literal emergency rule, no felt obstacles and no back out (which alone gets the
-# robot out of the stool's gap too: 77 steps, longest emergency run 3, seed 0).
+# The chapter's literal emergency rule, no felt obstacles, no back out (which alone gets the
+# robot out of the stool's gap too: 77 steps, longest emergency run 3, seed 0) and no clear-view leave.
 LITERAL = OfficeEnvConfig(sim=SimConfig(motion=MotionConfig(approach_tolerance=None)),
-                          reflexes=ReflexConfig(felt_memory_steps=0, back_out_after=0))
+                          reflexes=ReflexConfig(felt_memory_steps=0, back_out_after=0, clear_leave_m=0.0))
 
 
 def trial(text: str, name: str, config: OfficeEnvConfig = OfficeEnvConfig(), seed: int = 0, max_steps: int = 300):

@@ -25,6 +25,8 @@ from teseo_bullet.task.reflexes import (
 from teseo_bullet.task.situation import SituationConfig, ranges_m, situation
 
 SIT = SituationConfig()
+BUG_ONLY = ReflexConfig(clear_leave_m=0.0)  # the Bug leave rule without the clear-view leave
+VIEW_2M = ReflexConfig(clear_leave_m=2.0)  # a 2 m clear-view leave: round figures for its tests
 
 
 def vector(ir=None, sonar=None, d=5.0):
@@ -111,9 +113,10 @@ def test_a_symmetric_hit_point_turns_to_the_roomier_half(roomy_half, side, actio
     assert (p.action_deg, p.behaviour) == (action, AVOID_COLLISION)
 
 
-def tracking(side=RIGHT, start=4.0):
-    """Reflexes that last moved straight at the goal from 5.25 m and now track a boundary."""
-    r = Reflexes()
+def tracking(side=RIGHT, start=4.0, config=BUG_ONLY):
+    """Reflexes that last moved straight at the goal from 5.25 m and now track a boundary (by
+    default with the Bug leave rule alone: the clear-view leave has tests of its own)."""
+    r = Reflexes(config)
     r.propose(vector(), 5.25)
     r.memory = BoundaryMemory(tracking=True, side=side, start_distance_m=start)
     return r
@@ -158,6 +161,56 @@ def test_leave_rule_needs_progress_and_a_free_goal():
     assert not r.memory.tracking and (p.action_deg, p.behaviour) == (0.0, MOVE_TO_GOAL)
 
 
+def test_clear_view_leaves_near_the_hit_points_distance():
+    # Boundary abeam on the right, nothing in the goal lane (widened by the 0.16 m comfort
+    # margin) for 2 m: 0.5 m farther than the hit point is less than half the view, so the
+    # robot lets go; 1.0 m farther is not.
+    x = vector(ir={12: 0.3})
+    r = tracking(start=5.0, config=VIEW_2M)
+    p = r.propose(x, 5.5)
+    assert not r.memory.tracking and (p.action_deg, p.behaviour) == (0.0, MOVE_TO_GOAL)
+    r = tracking(start=5.0, config=VIEW_2M)
+    p = r.propose(x, 6.0)
+    assert r.memory.tracking and p.behaviour == TRACK_BOUNDARY
+
+
+@pytest.mark.parametrize("front_m, leaves", [(1.9, False), (2.1, True)])
+def test_clear_view_needs_the_whole_reach_clear(front_m, leaves):
+    # A sonar echo ahead at front_m from the surface is 0.23 + front_m from the centre, inside
+    # or beyond the view's reach (0.23 + 2.0 m); either way the step itself is free.
+    r = tracking(start=5.0, config=VIEW_2M)
+    p = r.propose(vector(ir={12: 0.3}, sonar={0: front_m}), 5.5)
+    assert r.memory.tracking is not leaves
+    assert p.behaviour == (MOVE_TO_GOAL if leaves else TRACK_BOUNDARY)
+
+
+def test_clear_view_lane_is_widened_by_the_comfort_margin():
+    # An IR hit at 22.5°, 0.55 m (point 0.78 m from the centre: along 0.72, across 0.30 m) is
+    # outside the step's lane (0.27 m) but inside the view's (0.39 m): no leave.
+    r = tracking(start=5.0, config=VIEW_2M)
+    p = r.propose(vector(ir={12: 0.3, 1: 0.55}), 5.5)
+    assert r.memory.tracking and p.behaviour == TRACK_BOUNDARY
+
+
+@pytest.mark.parametrize("hit_m, stays_on", [(4.0, True), (4.2, False)])
+def test_a_clear_view_that_led_nowhere_turns_the_rule_off(hit_m, stays_on):
+    # Left by a clear view 0.5 m past a hit point at 5.0 m, the robot must meet its next hit
+    # point at least half the view (1.0 m) closer than 5.0 m; if it does not, the view was
+    # wrong and from then on only the Bug rule lets go.
+    r = tracking(start=5.0, config=VIEW_2M)
+    r.propose(vector(ir={12: 0.3}), 5.5)
+    assert not r.memory.tracking
+    r.propose(vector(ir={0: 0.3, 1: 0.3}), hit_m)  # the goal blocked: a new hit point
+    assert r.memory.tracking and r.memory.start_distance_m == hit_m
+    p = r.propose(vector(ir={4: 0.3}), hit_m + 0.3)  # boundary on the left now, the view clear
+    assert r.memory.tracking is not stays_on
+    assert p.behaviour == (MOVE_TO_GOAL if stays_on else TRACK_BOUNDARY)
+    r.reset()  # a new trial allows the rule again
+    r.memory = BoundaryMemory(tracking=True, side=LEFT, start_distance_m=hit_m)
+    r.propose(vector(ir={4: 0.3}), hit_m + 0.3)
+    assert not r.memory.tracking
+
+
 def test_closer_but_blocked_is_a_new_hit_point():
     r = tracking(start=5.0)
     p = r.propose(vector(ir={0: 0.3, 1: 0.3}), 4.9)
@@ -169,7 +222,7 @@ def test_a_stopped_move_blocks_its_direction_next_time():
     # Open space, but the last move (0°) was stopped: 0° and ±22.5° count as blocked, so the
     # goal direction is a hit point; ±45° tie on room, so the robot turns left (+45°).
     # (Without the felt-obstacle memory, which the next test covers.)
-    r = Reflexes(ReflexConfig(felt_memory_steps=0))
+    r = Reflexes(ReflexConfig(felt_memory_steps=0, clear_leave_m=0.0))
     r.propose(vector(), 5.25)
     r.note_action(0.0, stopped=True)
     p = r.propose(vector(), 5.25)
@@ -190,7 +243,7 @@ def test_going_round_an_island_leaves_at_its_nearest_point():
     # though it is the nearest of the whole tracking.
     # The robot arrives moving at the goal (course π in the goal-centred frame, the robot on
     # the +x axis); it held (4.75, 0) on the same course (same-course loop).
-    r = Reflexes()
+    r = Reflexes(BUG_ONLY)
     r.propose(vector(), 5.0)
     path = [(3.0, 0.0), (4.75, 0.0)] + [(0.0, 4.2)] + [(9.0, 9.0)] * 11
     r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, path=path,
@@ -206,7 +259,7 @@ def test_a_strip_retraced_backwards_is_no_loop(course_deg, looped):
     # The same return to (4.75, 0), but the robot held it moving away from the goal (course 0,
     # +x): it turned back at the end of a dead-end strip and retraces it. Same-course loop
     # (loop_course_deg 90°): no loop; with 180° (any return, the earlier rule) a loop.
-    r = Reflexes(ReflexConfig(loop_course_deg=course_deg))
+    r = Reflexes(ReflexConfig(loop_course_deg=course_deg, clear_leave_m=0.0))
     r.propose(vector(), 5.0)
     path = [(3.0, 0.0), (4.75, 0.0)] + [(0.0, 4.2)] + [(9.0, 9.0)] * 11
     r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=3.0, path=path,
@@ -225,7 +278,7 @@ def test_after_a_loop_the_leave_point_counts_as_closer(leave_point, leaves):
     # Looped, with a leave distance of 4.3 m that this lap's sampled distance (4.75 m) misses;
     # back within loop_radius_m (0.2 m) of the loop's nearest point, the goal lane free, the
     # robot leaves the boundary (leave point); 0.35 m from it, it keeps tracking.
-    r = Reflexes()
+    r = Reflexes(BUG_ONLY)
     r.propose(vector(), 5.0)
     r.memory = BoundaryMemory(tracking=True, side=RIGHT, start_distance_m=4.3, looped=True,
                               path=[(9.0, 9.0)], leave_point=leave_point)
