@@ -14,6 +14,7 @@ N_RING = 16  # sensors per ring (paper)
 RING_STEP_DEG = 360.0 / N_RING
 _RING_DEG = np.arange(N_RING) * RING_STEP_DEG  # direction of sensor k, from the goal, CCW
 
+ANGLE_COSTS = ("linear", "cosine")  # ReinforcementConfig.angle_cost
 WORST_REINFORCEMENT = -3.0  # paper: z ∈ [−3, 0]; −3 on collision or a too-near obstacle
 
 
@@ -36,6 +37,9 @@ class ReinforcementConfig:
         clear_run_is_free: b̂ = 0 where the front sonar sees nothing nearer than the goal
             (ours: True): the straight run to the goal costs z = 0 at every step, and the
             per-step charge would make b̂ far more pessimistic there than any learned b.
+        angle_cost: the shape of z's cost of a move at α from the goal direction, both 0 at
+            0° and 1 at 180° (ours: ``linear``, |α| / 180°; ``cosine``, (1 − cos α) / 2, the
+            share of the step's progress towards the goal that the move gives up, flat near 0°).
     """
 
     safety_distance_m: float = 0.15
@@ -44,6 +48,7 @@ class ReinforcementConfig:
     step_m: float = 0.25
     facing_cone_deg: float = 45.0
     clear_run_is_free: bool = True
+    angle_cost: str = "linear"
 
     def __post_init__(self) -> None:
         for name in ("safety_distance_m", "clearance_m", "step_cost", "step_m", "facing_cone_deg"):
@@ -52,6 +57,9 @@ class ReinforcementConfig:
                 raise ConfigError(f"ReinforcementConfig.{name} must be a finite number >= 0, got {value!r}")
         if not isinstance(self.clear_run_is_free, bool):
             raise ConfigError(f"ReinforcementConfig.clear_run_is_free must be true or false, got {self.clear_run_is_free!r}")
+        if self.angle_cost not in ANGLE_COSTS:
+            raise ConfigError(f"ReinforcementConfig.angle_cost must be one of {', '.join(ANGLE_COSTS)}, "
+                              f"got {self.angle_cost!r}")
         if self.facing_cone_deg > 180.0:
             raise ConfigError(f"ReinforcementConfig.facing_cone_deg must be in [0, 180], got {self.facing_cone_deg!r}")
         if self.step_m <= 0:
@@ -100,7 +108,8 @@ def reinforcement(
         raise ValueError(f"reinforcement needs a finite action and a range, got {action_deg!r}, {min_range_m!r}")
     if collided or emergency or r < cfg.safety_distance_m:
         return WORST_REINFORCEMENT
-    z = -(abs(a) / 180.0) - proximity(r, cfg)
+    turn = abs(a) / 180.0 if cfg.angle_cost == "linear" else 0.5 * (1.0 - math.cos(math.radians(a)))
+    z = -turn - proximity(r, cfg)
     return min(0.0, max(WORST_REINFORCEMENT, z))
 
 

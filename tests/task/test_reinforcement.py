@@ -18,6 +18,17 @@ def test_turn_cost_is_abs_alpha_over_180():
     assert reinforcement(-45.0, 0.5, False, False) == pytest.approx(-0.25)
 
 
+def test_cosine_turn_cost_is_the_progress_given_up():
+    # (1 − cos α) / 2: 0.5 at 90°, 1 at 180°, (1 − √2/2) / 2 = 0.14645 at 45°; proximity adds
+    # as before (0.225 m: 0.5).
+    cos = ReinforcementConfig(angle_cost="cosine")
+    assert reinforcement(90.0, 1.0, False, False, cos) == pytest.approx(-0.5)
+    assert reinforcement(-180.0, 1.0, False, False, cos) == pytest.approx(-1.0)
+    assert reinforcement(45.0, 1.0, False, False, cos) == pytest.approx(-0.146447, abs=1e-6)
+    assert reinforcement(-45.0, 0.225, False, False, cos) == pytest.approx(-0.646447, abs=1e-6)
+    assert reinforcement(0.0, 1.0, False, False, cos) == 0.0
+
+
 def test_proximity_is_linear_between_clearance_and_safety():
     # 0.225 m is half-way between 0.3 m and 0.15 m.
     assert proximity(0.225) == pytest.approx(0.5)
@@ -81,6 +92,8 @@ def test_config_validation():
         ReinforcementConfig(facing_cone_deg=200.0)
     with pytest.raises(ConfigError, match="step_m"):
         ReinforcementConfig(step_m=0.0)
+    with pytest.raises(ConfigError, match="angle_cost must be one of linear, cosine"):
+        ReinforcementConfig(angle_cost="square")
     with pytest.raises(ValueError):
         reinforcement(float("nan"), 1.0, False, False)
 
