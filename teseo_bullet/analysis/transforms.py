@@ -157,6 +157,83 @@ def reflex_consistency(steps: pd.DataFrame, *, radius_m: float = 0.01, reference
     return out
 
 
+def route_spread(steps: pd.DataFrame, *, near_m: float = 0.05) -> pd.DataFrame:
+    """How far each trial's decisions lie from the places where the previous trial decided.
+
+    An exemplar is centred on the situation of one decision, and an L1 field of the default
+    width spans a few centimetres of floor (docs/env.md, "The IR reading"), so a route is kept
+    only where a trial decides near where the one before it did. For every step of trial t ≥ 2
+    of a run (position ``x``, ``y``, before the move), the distance to the nearest step of
+    trial t − 1 is taken. Returns one row per (run, trial) that has a previous trial: ``steps``,
+    ``median_m`` (the median of those distances) and ``far_share`` (the share farther than
+    ``near_m``).
+    """
+    _require(steps, ["run", "trial", "x", "y"], "route_spread")
+    if (isinstance(near_m, bool) or not isinstance(near_m, (int, float))
+            or not (math.isfinite(near_m) and near_m > 0)):
+        raise ValueError(f"near_m must be a positive finite distance, got {near_m!r}")
+    rows = []
+    for run, r in steps.groupby("run", sort=True):
+        by_trial = {t: q[["x", "y"]].to_numpy(np.float64) for t, q in r.groupby("trial", sort=True)}
+        for trial, xy in by_trial.items():
+            prev = by_trial.get(trial - 1)
+            if prev is None or not len(prev) or not len(xy):
+                continue
+            d = np.hypot(xy[:, None, 0] - prev[None, :, 0], xy[:, None, 1] - prev[None, :, 1]).min(axis=1)
+            rows.append({"run": run, "trial": trial, "steps": len(xy), "median_m": float(np.median(d)),
+                         "far_share": float((d > near_m).mean())})
+    out = pd.DataFrame(rows, columns=["run", "trial", "steps", "median_m", "far_share"])
+    for c in ("run", "trial", "steps"):
+        out[c] = out[c].astype(np.int64)
+    return out.astype({"median_m": np.float64, "far_share": np.float64})
+
+
+def exemplar_origins(steps: pd.DataFrame) -> pd.DataFrame:
+    """Where the exemplars come from: each step that made one, and its nearest earlier one.
+
+    A step made an exemplar where ``n_exemplars`` rose from the run's previous step (the first
+    step of a run, where it is above 0): a reflex step in a situation no field covers (§6.1),
+    or an e_u after a "rather badly" step (§6.3). Either is centred on the step's situation.
+    For each such step after a run's first, the nearest situation of an earlier exemplar-making
+    step of the same run, in L1 over the 40 components, is found. Returns one row per
+    exemplar-making step: ``run, trial, step, made`` (how many), ``source, opportunity`` where
+    the table has them, ``nearest_l1`` and its parts ``ir_l1, sonar_l1, goal_l1``, and
+    ``floor_m``, the distance between the two positions (NaN for a run's first). The earlier
+    exemplar's centre may since have been tuned (eq. 6.6) by η a (x − v), so ``nearest_l1`` is
+    the distance to where it was made.
+    """
+    from teseo_bullet.analysis.maps import SITUATION_COLUMNS
+
+    cols = ["run", "trial", "step", "x", "y", "n_exemplars", *SITUATION_COLUMNS]
+    _require(steps, cols, "exemplar_origins")
+    extra = [c for c in ("source", "opportunity") if c in steps.columns]
+    parts = {"ir_l1": slice(0, 16), "sonar_l1": slice(16, 32), "goal_l1": slice(32, 40)}
+    rows = []
+    for run, r in steps.sort_values(["run", "trial", "step"], kind="stable").groupby("run", sort=True):
+        count = r["n_exemplars"].to_numpy(np.int64)
+        made = np.diff(count, prepend=0)
+        idx = np.flatnonzero(made > 0)
+        X = r[list(SITUATION_COLUMNS)].to_numpy(np.float64)[idx]
+        xy = r[["x", "y"]].to_numpy(np.float64)[idx]
+        meta = r.iloc[idx]
+        for n, i in enumerate(idx):
+            row = {"run": run, "trial": int(meta["trial"].iloc[n]), "step": int(meta["step"].iloc[n]),
+                   "made": int(made[i]), **{c: meta[c].iloc[n] for c in extra}}
+            if n == 0:
+                row.update(nearest_l1=math.nan, floor_m=math.nan, **{k: math.nan for k in parts})
+            else:
+                diff = np.abs(X[:n] - X[n])
+                j = int(diff.sum(axis=1).argmin())
+                row.update(nearest_l1=float(diff[j].sum()), floor_m=float(np.hypot(*(xy[n] - xy[j]))),
+                           **{k: float(diff[j, sl].sum()) for k, sl in parts.items()})
+            rows.append(row)
+    names = ["run", "trial", "step", "made", *extra, "nearest_l1", *parts, "floor_m"]
+    out = pd.DataFrame(rows, columns=names)
+    for c in ("run", "trial", "step", "made"):
+        out[c] = out[c].astype(np.int64)
+    return out
+
+
 def trajectory(steps: pd.DataFrame, trials: pd.DataFrame, run: int, trial: int) -> pd.DataFrame:
     """The path of one trial: the sensed poses of its steps then the final pose.
 

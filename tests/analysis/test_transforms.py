@@ -243,6 +243,53 @@ def test_run_learning_on_hand_made_trials():
     assert few.loc[0, "steps_late"] == 48 and few.loc[1, "steps_late"] == 65
 
 
+def test_route_spread_by_hand():
+    # run 0: trial 1 decides at (0, 0) and (1, 0); trial 2 at 3 cm, 10 cm and 1 m from those
+    # places (median 0.1 m, two of three beyond 5 cm); trial 3 at trial 2's first place (0).
+    # Run 1 has no trial 1, so its trial 3 is compared with nothing (no row).
+    places = [(0, 1, 0.0, 0.0), (0, 1, 1.0, 0.0), (0, 2, 0.0, 0.03), (0, 2, 1.0, 0.1), (0, 2, 2.0, 0.0),
+              (0, 3, 0.0, 0.03), (1, 3, 0.0, 0.0)]
+    steps = pd.DataFrame(places, columns=["run", "trial", "x", "y"])
+    out = T.route_spread(steps)
+    assert out[["run", "trial", "steps"]].values.tolist() == [[0, 2, 3], [0, 3, 1]]
+    np.testing.assert_allclose(out["median_m"], [0.1, 0.0])
+    np.testing.assert_allclose(out["far_share"], [2 / 3, 0.0])
+    np.testing.assert_allclose(T.route_spread(steps, near_m=0.2)["far_share"], [1 / 3, 0.0])
+    for bad in (0.0, float("inf"), "0.1", False):
+        with pytest.raises(ValueError, match="near_m"):
+            T.route_spread(steps, near_m=bad)
+    with pytest.raises(KeyError, match="route_spread needs"):
+        T.route_spread(steps.drop(columns="y"))
+
+
+def test_exemplar_origins_by_hand():
+    from teseo_bullet.analysis.maps import SITUATION_COLUMNS
+
+    base = {c: 1.0 for c in SITUATION_COLUMNS} | {"goal_0": 0.0}
+    # run 0: n_exemplars 1, 1, 2, 4. Step 0 makes the first (base situation, at the origin);
+    # step 1 makes none; step 2 (ir_00 0.8, sonar_03 0.9, at (0.3, 0.4)) lies 0.2 + 0.1 from
+    # step 0; step 3 makes two (step 2's situation with goal units 0.1 / 0.9), 0.2 from step
+    # 2 (0.5 from step 0), at (0.3, 0.6). Run 1: one step making 3, compared with nothing.
+    s2 = base | {"ir_00": 0.8, "sonar_03": 0.9}
+    s3 = s2 | {"goal_0": 0.1, "goal_1": 0.9}
+    rows = [
+        {"run": 0, "trial": 1, "step": 0, "x": 0.0, "y": 0.0, "n_exemplars": 1, "source": "reflex", **base},
+        {"run": 0, "trial": 1, "step": 1, "x": 0.25, "y": 0.0, "n_exemplars": 1, "source": "network", **s3},
+        {"run": 0, "trial": 2, "step": 0, "x": 0.3, "y": 0.4, "n_exemplars": 2, "source": "reflex", **s2},
+        {"run": 0, "trial": 2, "step": 1, "x": 0.3, "y": 0.6, "n_exemplars": 4, "source": "network", **s3},
+        {"run": 1, "trial": 1, "step": 0, "x": 5.0, "y": 5.0, "n_exemplars": 3, "source": "reflex", **s3},
+    ]
+    out = T.exemplar_origins(pd.DataFrame(rows).iloc[::-1])  # any row order
+    assert out[["run", "trial", "step", "made", "source"]].values.tolist() == [
+        [0, 1, 0, 1, "reflex"], [0, 2, 0, 1, "reflex"], [0, 2, 1, 2, "network"], [1, 1, 0, 3, "reflex"]]
+    got = out[["nearest_l1", "ir_l1", "sonar_l1", "goal_l1", "floor_m"]].to_numpy()
+    assert np.isnan(got[[0, 3]]).all()
+    np.testing.assert_allclose(got[1:3], [[0.3, 0.2, 0.1, 0.0, 0.5], [0.2, 0.0, 0.0, 0.2, 0.2]], atol=1e-12)
+    assert "opportunity" not in out.columns
+    with pytest.raises(KeyError, match="exemplar_origins needs"):
+        T.exemplar_origins(pd.DataFrame(rows).drop(columns="n_exemplars"))
+
+
 def test_reflex_consistency_by_hand():
     # run 0: trial 1 at (0, 0) proposing 0° and at (1, 0) proposing 90°; trial 2 passes 5 mm
     # from the first place proposing 0° (same), 8 mm from the second proposing −270° (the same
