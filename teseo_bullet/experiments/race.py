@@ -510,7 +510,7 @@ def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
     import matplotlib.pyplot as plt
 
     colors = {TESEO: "tab:red", "ppo": "tab:blue", "sac": "tab:green"}
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = plt.subplots(figsize=(7.5, 5.2))
     for method in cfg.methods:
         g = evals[evals["method"] == method]
         if g.empty:
@@ -532,7 +532,8 @@ def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
     ax.set_ylabel("steps to goal (evaluation episode)")
     ax.set_title(f"Race in {cfg.world}: mean ± std over seeds")
     ax.set_ylim(0, max(cfg.max_steps, cfg.threshold_steps) * 1.05)
-    ax.legend(fontsize=7, loc="lower right")  # the empty corner: Teseo sits left, unreached runs at the top
+    # below the axes: a method that learns fills the lower right, one that does not the top
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     fig.tight_layout()
     buf = io.BytesIO()
     # no timestamp or software tag in the PNG: the same rows give the same bytes
