@@ -17,6 +17,7 @@ import pandas as pd
 from teseo_bullet.angles import wrap_deg
 from teseo_bullet.paper import PAPER_TABLE1
 from teseo_bullet.nomad import ROBOT_RADIUS_M
+from teseo_bullet.task.situation import GOAL_SLICE, IR_SLICE, SONAR_SLICE
 
 # The chapter's standard deviations are population ones (teseo_bullet.paper), hence ddof 0.
 DEFAULT_DDOF = 0
@@ -43,6 +44,19 @@ def _require(df: pd.DataFrame, columns: Sequence[str], what: str) -> None:
     missing = [c for c in columns if c not in df.columns]
     if missing:
         raise KeyError(f"{what} needs column(s) {missing}; it has {list(df.columns)}")
+
+
+def _positive_distance(name: str, value: Any) -> None:
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not (math.isfinite(value) and value > 0)):
+        raise ValueError(f"{name} must be a positive finite distance, got {value!r}")
+
+
+def _nearest_places(xy: np.ndarray, places: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each row of ``xy`` (N, 2), the index of the nearest row of ``places`` (M ≥ 1, 2) and its distance."""
+    dist = np.hypot(xy[:, None, 0] - places[None, :, 0], xy[:, None, 1] - places[None, :, 1])
+    k = dist.argmin(axis=1)
+    return k, dist[np.arange(len(xy)), k]
 
 
 def select_phase(df: pd.DataFrame, phase: str | Sequence[str] | None) -> pd.DataFrame:
@@ -132,9 +146,7 @@ def reflex_consistency(steps: pd.DataFrame, *, radius_m: float = 0.01, reference
     ``differs_share`` (NaN where nothing matched).
     """
     _require(steps, ["run", "trial", "x", "y", "reflex_action_deg"], "reflex_consistency")
-    if (isinstance(radius_m, bool) or not isinstance(radius_m, (int, float))
-            or not (math.isfinite(radius_m) and radius_m > 0)):
-        raise ValueError(f"radius_m must be a positive finite distance, got {radius_m!r}")
+    _positive_distance("radius_m", radius_m)
     rows = []
     for run, r in steps.groupby("run", sort=True):
         ref = r[r["trial"] == reference_trial]
@@ -143,10 +155,8 @@ def reflex_consistency(steps: pd.DataFrame, *, radius_m: float = 0.01, reference
         for trial, q in r[r["trial"] > reference_trial].groupby("trial", sort=True):
             matched = differs = 0
             if len(p):
-                xy = q[["x", "y"]].to_numpy(np.float64)
-                dist = np.hypot(xy[:, None, 0] - p[None, :, 0], xy[:, None, 1] - p[None, :, 1])
-                k = dist.argmin(axis=1)
-                near = dist[np.arange(len(xy)), k] <= radius_m
+                k, dist = _nearest_places(q[["x", "y"]].to_numpy(np.float64), p)
+                near = dist <= radius_m
                 turn = np.abs(wrap_deg(q["reflex_action_deg"].to_numpy(np.float64)[near] - a[k[near]]))
                 matched, differs = int(near.sum()), int((turn > 1e-3).sum())
             rows.append({"run": run, "trial": trial, "steps": len(q), "matched": matched, "differs": differs})
@@ -169,9 +179,7 @@ def route_spread(steps: pd.DataFrame, *, near_m: float = 0.05) -> pd.DataFrame:
     ``near_m``).
     """
     _require(steps, ["run", "trial", "x", "y"], "route_spread")
-    if (isinstance(near_m, bool) or not isinstance(near_m, (int, float))
-            or not (math.isfinite(near_m) and near_m > 0)):
-        raise ValueError(f"near_m must be a positive finite distance, got {near_m!r}")
+    _positive_distance("near_m", near_m)
     rows = []
     for run, r in steps.groupby("run", sort=True):
         by_trial = {t: q[["x", "y"]].to_numpy(np.float64) for t, q in r.groupby("trial", sort=True)}
@@ -179,7 +187,7 @@ def route_spread(steps: pd.DataFrame, *, near_m: float = 0.05) -> pd.DataFrame:
             prev = by_trial.get(trial - 1)
             if prev is None or not len(prev) or not len(xy):
                 continue
-            d = np.hypot(xy[:, None, 0] - prev[None, :, 0], xy[:, None, 1] - prev[None, :, 1]).min(axis=1)
+            d = _nearest_places(xy, prev)[1]
             rows.append({"run": run, "trial": trial, "steps": len(xy), "median_m": float(np.median(d)),
                          "far_share": float((d > near_m).mean())})
     out = pd.DataFrame(rows, columns=["run", "trial", "steps", "median_m", "far_share"])
@@ -207,7 +215,7 @@ def exemplar_origins(steps: pd.DataFrame) -> pd.DataFrame:
     cols = ["run", "trial", "step", "x", "y", "n_exemplars", *SITUATION_COLUMNS]
     _require(steps, cols, "exemplar_origins")
     extra = [c for c in ("source", "opportunity") if c in steps.columns]
-    parts = {"ir_l1": slice(0, 16), "sonar_l1": slice(16, 32), "goal_l1": slice(32, 40)}
+    parts = {"ir_l1": IR_SLICE, "sonar_l1": SONAR_SLICE, "goal_l1": GOAL_SLICE}
     rows = []
     for run, r in steps.sort_values(["run", "trial", "step"], kind="stable").groupby("run", sort=True):
         count = r["n_exemplars"].to_numpy(np.int64)
