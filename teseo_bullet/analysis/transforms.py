@@ -416,6 +416,19 @@ def table1(
     return pd.DataFrame(rows, columns=["metric", "label", "mean", "std", "n_runs", "paper_mean", "paper_std"])
 
 
+def table1_text(table: pd.DataFrame, trial: int) -> str:
+    """Table 1's four rows as text, ours beside the paper's (the ``teseo-bullet run`` printout);
+    ``table`` is :func:`table1`'s."""
+    rows = table.set_index("metric")
+    n_runs = int(rows["n_runs"].max()) if len(rows) else 0
+    lines = [f"Table 1 — trial {trial}, mean (population std) over {n_runs} runs", f"{'':22s}{'ours':>18s}{'paper':>18s}"]
+    for metric, (pm, ps) in PAPER_TABLE1.items():
+        m, s = (rows.at[metric, "mean"], rows.at[metric, "std"]) if metric in rows.index else (math.nan, math.nan)
+        label = METRIC_LABELS.get(metric, metric)
+        lines.append(f"{label:22s}{f'{m:.2f} ({s:.2f})':>18s}{f'{pm:.2f} ({ps:.2f})':>18s}")
+    return "\n".join(lines)
+
+
 def per_trial_summary(
     trials: pd.DataFrame, metric: str, *, phase: str | Sequence[str] | None = "learn", ddof: int = DEFAULT_DDOF
 ) -> pd.DataFrame:

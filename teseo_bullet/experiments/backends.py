@@ -12,6 +12,8 @@ import multiprocessing as mp
 import os
 import queue as queue_mod
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any
 
 from teseo_bullet.errors import TeseoError
@@ -19,19 +21,34 @@ from teseo_bullet.errors import TeseoError
 RAY_INSTALL = "pip install 'teseo-bullet[ray]'"
 BACKENDS = ("local", "ray")
 
-#: a task is ("probe",) or ("run", run_number)
-Task = tuple
+
+
+class TaskKind(StrEnum):
+    """What a worker computes: the probe grid, or one whole run."""
+
+    PROBE = "probe"
+    RUN = "run"
+
+
+@dataclass(frozen=True)
+class Task:
+    """One unit of work for a worker (``run`` only for :attr:`TaskKind.RUN`)."""
+
+    kind: TaskKind
+    run: int = -1
+
+
 ResultCallback = Callable[[Task, Any], None]
 ProgressCallback = Callable[[dict[str, Any]], None]
 
 
 def execute(tree: Any, world_texts: dict, task: Task, progress: ProgressCallback | None) -> Any:
     """Compute one task: a whole run (RunResult) or the probe grid (ProbeResult)."""
-    from teseo_bullet.experiments import probe, runner
+    from teseo_bullet.experiments import probe, rollout
 
-    if task[0] == "run":
-        return runner.compute_run(tree, task[1], world_texts, progress)
-    if task[0] == "probe":
+    if task.kind is TaskKind.RUN:
+        return rollout.compute_run(tree, task.run, world_texts, progress)
+    if task.kind is TaskKind.PROBE:
         return probe.compute_probe(tree, world_texts)
     raise ValueError(f"unknown task {task!r}")
 

@@ -49,7 +49,7 @@ def run_task(task: Task) -> list[dict[str, Any]]:
     """The trial rows of one run (worker processes call this)."""
     import pyarrow.parquet as pq
 
-    from teseo_bullet.experiments.runner import compute_run
+    from teseo_bullet.experiments.rollout import compute_run
 
     result = compute_run(task.tree, task.run, task.texts)
     rows = pq.read_table(io.BytesIO(result.trials)).to_pylist()

@@ -132,7 +132,8 @@ def main(args: argparse.Namespace) -> int:
     from teseo_bullet.experiments import backends
     from teseo_bullet.experiments.config import total_trials
     from teseo_bullet.experiments.dataset import Dataset
-    from teseo_bullet.experiments.runner import execute_plan, format_table1, plan_experiment, table1
+    from teseo_bullet.analysis.transforms import table1, table1_text
+    from teseo_bullet.experiments.runner import execute_plan, plan_experiment
 
     tree, out = build(args)
     if args.backend == "ray":
@@ -155,5 +156,5 @@ def main(args: argparse.Namespace) -> int:
           f"bytes/step; {manifest['timing']['total_seconds']:.1f} s")
     learn = [p for p in exp.phases if p.name == "learn"]
     if learn:
-        print(format_table1(table1(trials, learn[0].trials), exp.runs, learn[0].trials))
+        print(table1_text(table1(trials, phase="learn"), learn[0].trials))
     return 0

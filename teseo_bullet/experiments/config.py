@@ -12,10 +12,14 @@ import dataclasses
 import difflib
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from teseo_bullet import MAX_EPISODE_STEPS
 from teseo_bullet.errors import ConfigError
+
+if TYPE_CHECKING:   # imported lazily: the loader and the analysis need neither pybullet nor the learner
+    from teseo_bullet.envs.office import OfficeEnvConfig
+    from teseo_bullet.learner import LearnerConfig
 
 #: the world every experiment learns in unless ``--world`` says otherwise
 BASE_WORLD = "office"
@@ -158,13 +162,13 @@ def experiment_config(
     )
 
 
-def _default_env_config() -> Any:
+def _default_env_config() -> OfficeEnvConfig:
     from teseo_bullet.envs.office import OfficeEnvConfig
 
     return OfficeEnvConfig()
 
 
-def _default_learner_config() -> Any:
+def _default_learner_config() -> LearnerConfig:
     from teseo_bullet.learner import LearnerConfig
 
     return LearnerConfig()
@@ -175,8 +179,8 @@ class TeseoConfig:
     """The whole tree: experiment, environment (world physics, robot, sensing, task), learner."""
 
     experiment: ExperimentConfig
-    env: Any = field(default_factory=_default_env_config)
-    learner: Any = field(default_factory=_default_learner_config)
+    env: OfficeEnvConfig = field(default_factory=_default_env_config)
+    learner: LearnerConfig = field(default_factory=_default_learner_config)
 
 
 def _plain(value: Any) -> Any:

@@ -111,7 +111,7 @@ class Episode:
 
 
 def reset_seeds(manifest: dict[str, Any], run: int) -> dict[int, int]:
-    """Trial (1-based) -> the seed its ``env.reset`` got, as ``runner.compute_run`` derives it.
+    """Trial (1-based) -> the seed its ``env.reset`` got, as ``rollout.compute_run`` derives it.
 
     Only the first trial of each phase is reset with a seed; the others are not in the map.
     """

@@ -18,7 +18,7 @@ import numpy as np
 
 from teseo_bullet.errors import DatasetError
 from teseo_bullet.experiments.schema import SCHEMA_VERSION
-from teseo_bullet.experiments.writer import atomic_write
+from teseo_bullet.experiments.writer import atomic_write, sha256_file
 
 MANIFEST = "manifest.json"
 COMPLETE = "complete"
@@ -191,3 +191,33 @@ def load_manifest(path: str | Path) -> dict[str, Any]:
 
 def complete_runs(manifest: dict[str, Any]) -> list[int]:
     return [r["run"] for r in manifest["runs"] if r["status"] == COMPLETE]
+
+
+def json_plain(value: Any) -> Any:
+    """``value`` as it reads back from JSON (tuples become lists, keys strings)."""
+    return json.loads(json.dumps(value))
+
+
+def first_difference(a: Any, b: Any, where: str = "") -> str | None:
+    """Dotted path of the first place two JSON values differ (None when equal)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            if k not in a or k not in b:
+                return f"{where}{k}"
+            d = first_difference(a[k], b[k], f"{where}{k}.")
+            if d:
+                return d
+        return None
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            d = first_difference(x, y, f"{where}{i}.")
+            if d:
+                return d
+        return None
+    return None if a == b else where.rstrip(".") or "(root)"
+
+
+def verify_file(root: Path, rel: str, entry: dict[str, Any]) -> bool:
+    """Whether ``root / rel`` has the size and sha256 its manifest entry records."""
+    p = root / rel
+    return p.is_file() and p.stat().st_size == entry["bytes"] and sha256_file(p) == entry["sha256"]

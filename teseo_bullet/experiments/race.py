@@ -249,7 +249,7 @@ def run_teseo(seed: int, cfg: RaceConfig, world_text: dict[str, str],
     import pyarrow.parquet as pq
 
     from teseo_bullet.experiments.config import TeseoConfig, experiment_config
-    from teseo_bullet.experiments.runner import compute_run
+    from teseo_bullet.experiments.rollout import compute_run
     from teseo_bullet.learner import learner_preset
 
     exp = experiment_config("paper", runs=1, trials=cfg.teseo_trials, seed=seed, world=cfg.world,
@@ -364,8 +364,7 @@ def plan_race(cfg: RaceConfig, world: Any, out: str | Path, *, resume: bool = Fa
     from teseo_bullet.checks import output_folder
     from teseo_bullet.envs.office import OfficeEnvConfig
     from teseo_bullet.experiments.config import config_to_dict
-    from teseo_bullet.experiments.manifest import COMPLETE, MANIFEST, PARTIAL
-    from teseo_bullet.experiments.runner import _first_difference, _json_plain, _verify
+    from teseo_bullet.experiments.manifest import COMPLETE, MANIFEST, PARTIAL, first_difference, json_plain, verify_file
     from teseo_bullet.learner import learner_preset
 
     out = Path(out)
@@ -373,7 +372,7 @@ def plan_race(cfg: RaceConfig, world: Any, out: str | Path, *, resume: bool = Fa
         raise DatasetError("--resume and --overwrite contradict each other: give one")
     output_folder("--out", out)
     entry = {"name": world.name, "source": cfg.world, "sha256": world.sha256, "text": world.to_toml()}
-    fresh = _json_plain(new_race_manifest(cfg, entry, config_to_dict(OfficeEnvConfig()),
+    fresh = json_plain(new_race_manifest(cfg, entry, config_to_dict(OfficeEnvConfig()),
                                           config_to_dict(learner_preset("paper"))))
     has = (out / MANIFEST).is_file()
     if resume and not has:
@@ -391,13 +390,13 @@ def plan_race(cfg: RaceConfig, world: Any, out: str | Path, *, resume: bool = Fa
         raise DatasetError(f"--out {out}: already exists and is not empty; use --resume to continue it or --overwrite to replace it")
     old = load_race_manifest(out)
     for key in ("config", "versions", "world"):
-        diff = _first_difference(old.get(key), fresh[key])
+        diff = first_difference(old.get(key), fresh[key])
         if diff:
             raise DatasetError(f"--resume {out}: the race was made with a different {key} (differs at {key}.{diff}); "
                                "use --overwrite to start again")
     todo = []
     for u in old["units"]:
-        ok = u["status"] == COMPLETE and u["files"] and all(_verify(out, rel, e) for rel, e in u["files"].items())
+        ok = u["status"] == COMPLETE and u["files"] and all(verify_file(out, rel, e) for rel, e in u["files"].items())
         if not ok:
             u["status"], u["files"] = PARTIAL, {}
             todo.append((u["method"], int(u["seed"])))

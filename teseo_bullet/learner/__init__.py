@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from teseo_bullet.learner.config import LEARNER_PRESETS, LearnerConfig, learner_preset
 from teseo_bullet.learner.controller import Controller, wrap_deg
-from teseo_bullet.learner.records import Decision, Greedy, Learning
+from teseo_bullet.learner.records import Decision, DecisionKind, Greedy, Learning, Opportunity
 
-__all__ = ["LEARNER_PRESETS", "Controller", "Decision", "Greedy", "Learning", "LearnerConfig", "learner_preset", "wrap_deg"]
+__all__ = ["LEARNER_PRESETS", "Controller", "Decision", "DecisionKind", "Greedy", "Learning", "LearnerConfig",
+           "Opportunity", "learner_preset", "wrap_deg"]

@@ -3,8 +3,32 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
 
 import numpy as np
+
+
+class DecisionKind(StrEnum):
+    """Why the pending decision was taken by whom."""
+
+    REFLEX = "reflex"        # no module classifies the situation (§6.1)
+    NETWORK = "network"      # the winning module's output unit (§4.2)
+    TAKEOVER = "takeover"    # the reflexes, forced by the trial's length (``reflexes_after``)
+    VETO = "veto"            # the reflexes, the network's move refused (``veto_blocked``)
+
+
+class Opportunity(StrEnum):
+    """What one learning step was (§6; the dataset's ``opportunity`` column)."""
+
+    UNEXPERIENCED = "unexperienced"   # §6.1
+    WITHIN = "within"                 # §6.2
+    BADLY = "badly"                   # §6.3
+    STUCK = "stuck"                   # ``stuck_c``
+    CONTINUED = "continued"           # ``td_mode='module'``: the same module continues
+    BRIDGED = "bridged"               # ``bridge_reflexes``: judged when a module wins again
+    TAKEOVER = "takeover"             # ``reflexes_after``, learned as unexperienced
+    VETOED = "vetoed"                 # ``veto_blocked``, learned as unexperienced
 
 
 @dataclass(frozen=True)
@@ -43,13 +67,10 @@ class Learning:
 
     td_error: float
     """δ = z(t+1) + b_i(t) − b_j(t) (eq. 6.5's bracket)."""
-    opportunity: str
-    """'unexperienced' (§6.1), 'within' (§6.2), 'badly' (§6.3), 'stuck' (the ``stuck_c`` option),
-    'continued' (``td_mode='module'``: the same module continues, nothing was judged), 'bridged'
-    (``bridge_reflexes``: no module wins the next situation; the transition is judged when one
-    does, and ``td_error`` is NaN here), 'takeover' (``reflexes_after``: a reflex step forced by
-    the trial's length) or 'vetoed' (``veto_blocked``: the network's move was into a sensed
-    obstacle), the last two learned as 'unexperienced'."""
+    opportunity: Opportunity
+    """Which learning opportunity the step was (:class:`Opportunity`; a ``str``): §6.1–6.3's,
+    or one of the extensions' ('stuck', 'continued', 'bridged' with ``td_error`` NaN,
+    'takeover' and 'vetoed', the last two learned as 'unexperienced')."""
     b_value: float
     """b_j after this step's update."""
     module: int = -1
@@ -71,3 +92,33 @@ class Greedy:
     """(N,) float64: μ of eq. 6.1."""
     action_deg: np.ndarray
     """(N,) float64: pa_j + clip(μ, ±s_max) wrapped to [−180, 180)."""
+
+
+@dataclass
+class Pending:
+    """The decision awaiting its learning step (internal: the controller's and its snapshots')."""
+
+    kind: DecisionKind
+    module: int          # j(t)
+    action_deg: float    # α(t)
+    x: np.ndarray        # the situation of the decision
+    members: np.ndarray  # active exemplars of j (network steps)
+    act: np.ndarray      # their activations
+    l: float
+    mu: float
+    sigma: float
+
+    def meta(self) -> dict[str, Any]:
+        return {"kind": str(self.kind), "module": self.module, "action_deg": self.action_deg,
+                "l": self.l, "mu": self.mu, "sigma": self.sigma}
+
+    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
+        return {f"{prefix}_x": self.x, f"{prefix}_members": self.members, f"{prefix}_act": self.act}
+
+    @classmethod
+    def from_snapshot(cls, meta: dict[str, Any], arrays: dict[str, np.ndarray], prefix: str) -> Pending:
+        return cls(DecisionKind(str(meta["kind"])), int(meta["module"]), float(meta["action_deg"]),
+                   np.asarray(arrays[f"{prefix}_x"], dtype=np.float64).copy(),
+                   np.asarray(arrays[f"{prefix}_members"], dtype=np.int64).copy(),
+                   np.asarray(arrays[f"{prefix}_act"], dtype=np.float64).copy(),
+                   float(meta["l"]), float(meta["mu"]), float(meta["sigma"]))

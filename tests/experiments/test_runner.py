@@ -18,7 +18,8 @@ import pytest
 
 from teseo_bullet.experiments.config import TeseoConfig, experiment_config
 from teseo_bullet.experiments.dataset import Dataset, load_steps, load_trials
-from teseo_bullet.experiments.runner import compute_run, world_entries
+from teseo_bullet.experiments.rollout import compute_run
+from teseo_bullet.experiments.runner import world_entries
 from teseo_bullet.experiments.schema import PROBE_SCHEMA, SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
 from teseo_bullet.experiments.snapshots import replayed_snapshots
 from teseo_bullet.learner import LearnerConfig

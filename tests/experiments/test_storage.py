@@ -12,7 +12,8 @@ import pytest
 from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.experiments.config import experiment_config, total_trials
 from teseo_bullet.experiments.recorder import Recorder
-from teseo_bullet.experiments.runner import _first_difference, trial_row_groups
+from teseo_bullet.experiments.manifest import first_difference
+from teseo_bullet.experiments.rollout import trial_row_groups
 from teseo_bullet.experiments.schema import SITUATION_COLUMNS, STEPS_SCHEMA, TRIALS_SCHEMA
 from teseo_bullet.experiments.snapshots import normalise_zip
 from teseo_bullet.experiments.writer import (
@@ -121,10 +122,10 @@ def test_experiment_configs():
         experiment_config("paper", trials=-1)
 
 
-def test_first_difference():
-    assert _first_difference({"a": {"b": [1, 2]}}, {"a": {"b": [1, 2]}}) is None
-    assert _first_difference({"a": {"b": [1, 2]}}, {"a": {"b": [1, 3]}}) == "a.b.1"
-    assert _first_difference({"a": 1}, {"a": 1, "c": 2}) == "c"
+def testfirst_difference():
+    assert first_difference({"a": {"b": [1, 2]}}, {"a": {"b": [1, 2]}}) is None
+    assert first_difference({"a": {"b": [1, 2]}}, {"a": {"b": [1, 3]}}) == "a.b.1"
+    assert first_difference({"a": 1}, {"a": 1, "c": 2}) == "c"
 
 
 def test_trial_row_groups_hold_whole_trials():

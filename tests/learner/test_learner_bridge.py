@@ -10,6 +10,7 @@ import pytest
 from teseo_bullet.errors import ConfigError
 from teseo_bullet.learner import Controller, LearnerConfig
 from teseo_bullet.learner.config import learner_preset
+from teseo_bullet.learner.extensions import BridgeReflexes, SettledRoutes
 from teseo_bullet.learner.synthetic import SyntheticTask, SyntheticWorld
 
 from .helpers import FAR, build
@@ -115,8 +116,8 @@ def test_save_with_a_bridge_open_or_anchors_waiting_then_continue_equals_never_s
     task = SyntheticTask(world)
     state = drive(ctl, task, 1, log)
     # internal state, what this test is about
-    found = ((lambda: ctl._bridge is not None) if what == "bridge"
-             else (lambda: ctl.settled.any() and bool(ctl._path_anchor)))
+    found = ((lambda: ctl.part(BridgeReflexes).waiting is not None) if what == "bridge"
+             else (lambda: ctl.settled.any() and bool(ctl.part(SettledRoutes).path_anchor)))
     while not found() and len(log) < total - 100:
         state = drive(ctl, task, 1, log, state=state)
     assert found()

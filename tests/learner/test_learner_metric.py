@@ -56,9 +56,9 @@ def test_growth_overlap_uses_the_metrics_reach(metric, x, joins):
 
 @pytest.mark.parametrize("metric", ["squared", "l1"])
 def test_screened_path_greedy_and_decide_agree_with_brute_force(metric, monkeypatch):
-    # Past _DIRECT_MAX exemplars _near screens by the squared Euclidean distance; the screen
+    # Past DIRECT_MAX exemplars Store.near screens by the squared Euclidean distance; the screen
     # must keep every exemplar the metric makes active, and greedy must classify like decide.
-    import teseo_bullet.learner.controller as controller_module
+    import teseo_bullet.learner.store as store_module
 
     rng = np.random.default_rng(11)
     n, m = 400, 40
@@ -73,7 +73,7 @@ def test_screened_path_greedy_and_decide_agree_with_brute_force(metric, monkeypa
     r = (diff**2).sum(axis=2) if metric == "squared" else np.abs(diff).sum(axis=2)
     brute = np.maximum(0.0, 1.0 - r / radius)
     assert (brute > 0).sum(axis=1).min() >= 3 and (brute == 0).sum(axis=1).min() >= 200
-    monkeypatch.setattr(controller_module, "_DIRECT_MAX", 0)
+    monkeypatch.setattr(store_module, "DIRECT_MAX", 0)
     g = ctl.greedy(X)
     for k in range(X.shape[0]):
         np.testing.assert_allclose(ctl.activations(X[k]), brute[k], rtol=0, atol=1e-12)
@@ -109,9 +109,9 @@ def test_metric_is_checked_and_saved():
     ("squared", [2.0, 0.0], 5.0, 1.0 - 4.0 / 5.0),     # ‖x‖² = 4 < 5
 ])
 def test_the_screen_keeps_every_active_exemplar(metric, x, width, expected, monkeypatch):
-    import teseo_bullet.learner.controller as controller_module
+    import teseo_bullet.learner.store as store_module
 
-    monkeypatch.setattr(controller_module, "_DIRECT_MAX", 0)   # force the screened path
+    monkeypatch.setattr(store_module, "DIRECT_MAX", 0)   # force the screened path
     ctl = lone_exemplar(metric, d=width)
     assert ctl.activations(x)[0] == pytest.approx(expected, abs=1e-15)
     assert ctl.greedy(np.asarray([x])).module.tolist() == [0]

@@ -49,7 +49,7 @@ def test_a_settled_module_keeps_prototype_width_exemplars_and_c_and_only_b_learn
     # m0 wins at x = (0.1, 0); m1 (exemplar 0.2 away, b −1 better than m0's −2) is active too.
     # c_0 = 3 = k_exp: unsettled, m0 borrows m1's 90°; settled, it keeps its own 0°.
     ctl = build([X0, [0.3, 0.0]], [0, 1], [0.0, 0.0], b=[-2.0, -1.0], d=[0.4, 0.4], c=[3, 0],
-                pa_deg=[0.0, 90.0], sigma_per_c_deg=0.0, settled=[settled, False])
+                pa_deg=[0.0, 90.0], sigma_per_c_deg=0.0, settle_factor=3.0, settled=[settled, False])
     x = np.array([0.1, 0.0])
     d = ctl.decide(x, 0.0, None, -1.0)
     assert d.module == 0 and d.prototype_deg == (0.0 if settled else 90.0)
@@ -68,7 +68,7 @@ def test_a_settled_module_keeps_prototype_width_exemplars_and_c_and_only_b_learn
 
 def test_rather_badly_first_unsettles_then_leaves_an_exemplar_of_no_module():
     ctl = build([X0], [0], [0.0], b=[-2.0], d=[0.4], c=[0], pa_deg=[0.0], sigma_per_c_deg=0.0,
-                settled=[True])
+                settle_factor=3.0, settled=[True])
     ctl.decide(X0, 0.0, None, -1.0)
     lr = ctl.learn(-2.0, FAR, -1.0)       # δ = −2 + (−1) − (−2) = −1 < k_z = −0.5
     assert lr.opportunity == "badly" and not ctl.settled[0]
@@ -83,7 +83,7 @@ def test_rather_badly_first_unsettles_then_leaves_an_exemplar_of_no_module():
 def test_the_goal_replay_leaves_a_settled_modules_prototype(settled):
     # w = 30° on the only exemplar: σ = 0, so the action is pa + 30° = 30°, nearer 22.5° than 0°.
     ctl = build([X0], [0], [30.0], b=[-2.0], d=[0.4], c=[0], pa_deg=[0.0], sigma_per_c_deg=0.0,
-                k_z=-5.0, settled=[settled])
+                k_z=-5.0, settle_factor=3.0, settled=[settled])
     assert ctl.decide(X0, 0.0, None, -1.0).action_deg == 30.0
     ctl.learn(-3.0, FAR, 0.0)             # δ = −3 + 0 − (−2) = −1: a penalty, pa kept by §6.2
     assert float(ctl.pa_deg[0]) == 0.0

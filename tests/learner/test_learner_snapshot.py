@@ -248,14 +248,14 @@ def test_config_rejects_bad_values_with_one_line_naming_the_field():
 
 
 def test_the_direct_distance_path_and_its_cache_match_the_screened_path(monkeypatch):
-    # Up to _DIRECT_MAX exemplars _near skips the screening and decide() reuses the distances
+    # Up to DIRECT_MAX exemplars Store.near skips the screening and decide() reuses the distances
     # learn() computed for the same situation; forcing the screened path everywhere must give
     # the same records and the same state, bit for bit.
-    import teseo_bullet.learner.controller as controller_module
+    import teseo_bullet.learner.store as store_module
 
     runs = []
-    for direct_max in (controller_module._DIRECT_MAX, 0):
-        monkeypatch.setattr(controller_module, "_DIRECT_MAX", direct_max)
+    for direct_max in (store_module.DIRECT_MAX, 0):
+        monkeypatch.setattr(store_module, "DIRECT_MAX", direct_max)
         ctl = Controller(LearnerConfig(), np.random.default_rng(5))
         log: list = []
         drive(ctl, SyntheticTask(), 300, log)
