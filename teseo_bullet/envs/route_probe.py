@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from teseo_bullet import checks
-from teseo_bullet.angles import wrap_deg
+from teseo_bullet.angles import DIRECTION_STEP_DEG, wrap_deg
 from teseo_bullet.envs.cli import run_trial
 from teseo_bullet.errors import ConfigError
 from teseo_bullet.nomad import ROBOT_RADIUS_M
@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 
 COLUMNS = ("deviation_deg", "hold", "at_step", "steps", "reached", "collisions", "emergencies",
            "total_reinforcement", "path_length_m", "ir_share")
-DEFAULT_DEVIATIONS = tuple(-90.0 + 22.5 * k for k in range(9))  # −90° … 90°
+DEFAULT_DEVIATIONS = tuple(-90.0 + DIRECTION_STEP_DEG * k for k in range(9))  # −90° … 90°
 DEFAULT_HOLDS = tuple(range(1, 13))
 MAX_STEPS = 300  # the env's registered time limit
 LOOKAHEAD_M = 0.4  # follow_path aims this far ahead along the path (more than a step, less than a gap)

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from teseo_bullet.angles import N_DIRECTIONS
 from teseo_bullet.errors import ConfigError
 
 ACTIVATIONS = ("linear", "quadratic")
@@ -27,7 +28,7 @@ class LearnerConfig:
     # --- the chapter's constants (paper) ---------------------------------------------------
     n_inputs: int = 40
     """Length of the situation vector x ∈ [0, 1]^n (paper: 16 IR + 16 sonar + 8 goal units)."""
-    n_directions: int = 16
+    n_directions: int = N_DIRECTIONS
     """Number of prototypical actions, evenly spaced on the circle (paper: the 16 sensor directions)."""
     k_d: float = 0.4
     """Initial receptive-field width d of a new module (paper, §5.2)."""

@@ -252,10 +252,7 @@ class Controller:
             return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cl.cand, cl.dist, cl.winner,
                                      DecisionKind.REFLEX)
         # §4.2: the winner's active exemplars feed the output unit.
-        active_ex = cl.cand[cl.pos]
-        active_mod = st.ex_module[active_ex]
-        in_j = active_mod == j
-        members, a_j = active_ex[in_j], cl.act[cl.pos[in_j]]
+        active_mod, members, a_j = st.members(cl, j)
         if self.keeps_prototype(j):
             pa_idx = int(st.pa[j])
         else:
@@ -443,18 +440,27 @@ class Controller:
     def greedy(self, X: Any) -> Greedy:
         """Exploration-free answers for N situations (N, n_inputs), without side effects.
 
-        The winner is classified as in ``decide`` (:meth:`Store.classify_many`); the action is
-        pa_j + clip(μ) (the k_exp prototype switch and σ are exploration, so they are left out).
-        Rows where the reflexes would act get module −1 and NaN angles.
+        Each row is classified by ``Store.classify``, as ``decide`` classifies, and μ is eq.
+        6.1 over the winner's active exemplars; the action is pa_j + clip(μ) (the k_exp
+        prototype switch and σ are exploration, so they are left out). Rows where the reflexes
+        would act get module −1 and NaN angles.
         """
         X = np.asarray(X, dtype=np.float64)
         n_in = self._config.n_inputs
         if X.ndim != 2 or X.shape[1] != n_in:
             raise ValueError(f"X must have shape (N, {n_in}), got {X.shape}")
-        module, mu = self.store.classify_many(X)
+        st = self.store
+        module = np.full(X.shape[0], -1, dtype=np.int64)
+        mu = np.full(X.shape[0], np.nan)
+        for k in range(X.shape[0]):
+            cl = st.classify(np.ascontiguousarray(X[k]))
+            j = int(st.ex_module[cl.winner]) if cl.winner >= 0 else -1
+            if j >= 0:
+                _, members, a_j = st.members(cl, j)
+                module[k], mu[k] = j, rules.output_mean(st.weights[members], a_j)   # eq. 6.1
         ok = module >= 0
         proto = np.full(X.shape[0], np.nan)
-        proto[ok] = self._idx_to_deg(self.store.pa[module[ok]])
+        proto[ok] = self._idx_to_deg(st.pa[module[ok]])
         s = np.clip(mu, -self._config.s_max_deg, self._config.s_max_deg)
         action = np.where(ok, wrap_deg(proto + s), np.nan)
         return Greedy(module=module, prototype_deg=proto, mu_deg=mu, action_deg=action)

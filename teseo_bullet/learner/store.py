@@ -7,9 +7,8 @@
 * modules — b_j, d_j, c_j and the prototypical action pa_j (a direction index), plus any
   column an extension adds (:meth:`Store.add_module_column`).
 
-Arrays grow by doubling. Classification (§4.1) is :meth:`Store.classify` for one situation
-and :meth:`Store.classify_many` for many (the maps): the same distances, activations and
-tie rule, so the two agree bit for bit. Distances are screened with one matrix-vector
+Arrays grow by doubling. Classification (§4.1) is :meth:`Store.classify`, for ``decide``,
+``learn`` and the maps alike. Distances are screened with one matrix-vector
 product (‖v‖² − 2v·x + ‖x‖²) and then recomputed exactly for the few exemplars that can be
 active, so results do not depend on the screening's rounding.
 """
@@ -30,7 +29,6 @@ _SCREEN_SLACK = 1e-9  # absolute slack on squared distances: far above the scree
 DIRECT_MAX = 256  # up to this many exemplars, near() computes every distance without screening
 _ARANGE = np.arange(DIRECT_MAX, dtype=np.int64)
 _ARANGE.setflags(write=False)
-_MANY_CHUNK = 1 << 21  # situations × exemplars per block in classify_many()
 
 # A mask an extension may apply to activations: (store, candidate exemplars, their activations) → None.
 Mask = Callable[["Store", np.ndarray, np.ndarray], None]
@@ -279,31 +277,10 @@ class Store:
             return Classified(cand, dist, act, pos, -1)
         return Classified(cand, dist, act, pos, int(cand[pos[rules.most_active(act[pos])]]))
 
-    def classify_many(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """§4.1 for N situations (N, n_inputs) at once, without side effects: each row's
-        winning module (−1: none) and μ of eq. 6.1 over that module's active exemplars (NaN
-        where none). The same arithmetic, tie rule and masks as :meth:`classify`."""
-        N, n = X.shape[0], self.n_e
-        module = np.full(N, -1, dtype=np.int64)
-        mu = np.full(N, np.nan)
-        if n == 0 or N == 0:
-            return module, mu
-        C, r, w, em = self.centres[:n], self.radius[:n], self.weights[:n], self.ex_module[:n]
-        every = np.arange(n, dtype=np.int64)
-        rows = max(1, _MANY_CHUNK // n)
-        for start in range(0, N, rows):
-            Xb = X[start:start + rows]
-            approx = self.sqnorm[:n][None, :] - 2.0 * (Xb @ C.T) + np.einsum("ij,ij->i", Xb, Xb)[:, None]
-            ri, ci = np.nonzero(approx < self.screen_bound(r, 0.0)[None, :] + _SCREEN_SLACK)
-            act = np.zeros((Xb.shape[0], n))
-            act[ri, ci] = rules.activation(self.distances(C[ci], Xb[ri]), r[ci], self.config.activation)
-            for mask in self.masks:
-                for row in act:
-                    mask(self, every, row)
-            win = n - 1 - np.argmax(act[:, ::-1], axis=1)   # ties: most recent exemplar
-            has = act[np.arange(Xb.shape[0]), win] > 0.0
-            mod = np.where(has, em[win], -1)
-            members = (em[None, :] == mod[:, None]) & (mod[:, None] >= 0)
-            module[start:start + rows] = mod
-            mu[start:start + rows] = np.where(mod >= 0, (act * w[None, :] * members).sum(axis=1), np.nan)
-        return module, mu
+    def members(self, cl: Classified, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """§4.2's inputs for module j: the modules of all active exemplars, and j's active
+        exemplars with their activations."""
+        active_ex = cl.cand[cl.pos]
+        active_mod = self.ex_module[active_ex]
+        in_j = active_mod == j
+        return active_mod, active_ex[in_j], cl.act[cl.pos[in_j]]

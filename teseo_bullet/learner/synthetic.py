@@ -31,7 +31,8 @@ import numpy as np
 
 from typing import TYPE_CHECKING
 
-from teseo_bullet.learner.controller import Controller, wrap_deg
+from teseo_bullet.angles import DIRECTION_STEP_DEG, N_DIRECTIONS, wrap_deg
+from teseo_bullet.learner.controller import Controller
 from teseo_bullet.nomad import ROBOT_RADIUS_M
 from teseo_bullet.task.reinforcement import ReinforcementConfig, b_estimate, facing_min_range, reinforcement
 from teseo_bullet.task.situation import SituationConfig, situation
@@ -39,8 +40,6 @@ from teseo_bullet.task.situation import SituationConfig, situation
 if TYPE_CHECKING:
     from teseo_bullet.world import World
 
-N_DIRECTIONS = 16
-DIRECTION_STEP_DEG = 22.5
 
 
 def _default_boxes() -> tuple[tuple[float, float, float, float], ...]:

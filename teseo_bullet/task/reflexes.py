@@ -49,15 +49,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from teseo_bullet.angles import wrap_deg
+from teseo_bullet.angles import DIRECTION_STEP_DEG, DIRECTIONS_DEG, N_DIRECTIONS, direction_index, wrap_deg
 from teseo_bullet.errors import ConfigError
 from teseo_bullet.nomad import ROBOT_RADIUS_M
 from teseo_bullet.task.situation import N_IR, SituationConfig, ranges_m
-
-N_DIRECTIONS = 16
-DIRECTION_STEP_DEG = 360.0 / N_DIRECTIONS  # 22.5°, the sensor spacing (paper)
-# Sensor k points at k·22.5° CCW from the goal; as an action, wrapped into [−180, 180).
-DIRECTIONS_DEG = np.array([((k * DIRECTION_STEP_DEG + 180.0) % 360.0) - 180.0 for k in range(N_DIRECTIONS)])
 
 AVOID_COLLISION = "avoid_collision"
 MOVE_TO_GOAL = "move_to_goal"
@@ -66,11 +61,6 @@ BEHAVIOURS = (AVOID_COLLISION, MOVE_TO_GOAL, TRACK_BOUNDARY)  # priority order (
 
 LEFT = 1  # the tracked obstacle is kept on the robot's left (the robot goes round it counter-clockwise)
 RIGHT = -1  # kept on the right (the robot goes round it clockwise)
-
-
-def direction_index(angle_deg: float) -> int:
-    """Index of the sensor direction nearest to ``angle_deg`` (relative to the goal)."""
-    return int(round(float(angle_deg) / DIRECTION_STEP_DEG)) % N_DIRECTIONS
 
 
 @dataclass(frozen=True)
