@@ -182,6 +182,19 @@ class TeseoConfig:
     env: OfficeEnvConfig = field(default_factory=_default_env_config)
     learner: LearnerConfig = field(default_factory=_default_learner_config)
 
+    def __post_init__(self) -> None:
+        if getattr(self.learner, "veto_blocked", False):
+            # The veto decodes the ranges from the 40-vector with the default coding (learner/extensions.py).
+            from teseo_bullet.task.situation import SituationConfig
+
+            coding, default = getattr(self.env, "situation", SituationConfig()), SituationConfig()
+            for name in ("ir_max_range_m", "sonar_max_range_m", "ir_reading", "ir_falloff_m"):
+                if getattr(coding, name) != getattr(default, name):
+                    raise ConfigError(
+                        f"learner veto_blocked decodes the 40-vector's ranges with the default {name} "
+                        f"{getattr(default, name)!r}, but this environment codes it with {getattr(coding, name)!r}: "
+                        "turn veto_blocked off or leave that setting at its default")
+
 
 def _plain(value: Any) -> Any:
     if dataclasses.is_dataclass(value) and not isinstance(value, type):

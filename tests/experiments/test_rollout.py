@@ -28,3 +28,22 @@ def test_the_rollout_imports_neither_the_driver_nor_the_backends():
             "'teseo_bullet.experiments.backends', 'teseo_bullet.experiments.rollout')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "['teseo_bullet.experiments.backends', 'teseo_bullet.experiments.rollout']"
+
+
+def test_the_veto_refuses_an_environment_that_codes_the_ranges_otherwise():
+    import dataclasses as dc
+
+    import pytest
+
+    from teseo_bullet.envs.office import OfficeEnvConfig
+    from teseo_bullet.errors import ConfigError
+    from teseo_bullet.experiments.config import TeseoConfig, experiment_config
+    from teseo_bullet.learner import LearnerConfig
+
+    exp = experiment_config("paper", runs=1, trials=1, seed=0)
+    other = dc.replace(OfficeEnvConfig(), ir_reading="intensity")
+    with pytest.raises(ConfigError, match="veto_blocked decodes the 40-vector's ranges with the default ir_reading"):
+        TeseoConfig(experiment=exp, env=other, learner=LearnerConfig(veto_blocked=True))
+    TeseoConfig(experiment=exp, env=other, learner=LearnerConfig())                       # veto off: any coding
+    TeseoConfig(experiment=exp, env=dc.replace(OfficeEnvConfig(), goal_decay_m=6.0),     # the goal units: no matter
+                learner=LearnerConfig(veto_blocked=True))
