@@ -234,20 +234,10 @@ class LearnerConfig:
 LEARNER_PRESETS: dict[str, dict[str, Any]] = {
     # The chapter's constants and our literal readings of what it leaves open.
     "paper": {},
-    # Ours: what makes the learner find and keep the short route in the simulated office
-    # (docs/learner.md, "The `ours` preset"). It departs from the
-    # paper in k_d (0.7 for 0.4), k_exp (5 for 3), no k_d/2 floor and no Gaussian exploration
-    # (σ = 0: the k_exp switch to the best-valued active module is the only exploration), and
-    # a route that reaches the goal within 3 b̂₀ settles and is anchored (docs/learner.md,
-    # "Settled routes", "Bridged transitions and anchored routes"), a network step that hands
-    # the robot to the reflexes is judged when they hand it back (same section); a
-    # trial still running after 100 decisions is finished by the reflexes ("Reflex takeover"),
-    # a move into a lane the sensors show blocked is vetoed ("Vetoed moves"), and the goal
-    # replay judges each module's run as the decision it was ("Replayed runs"); a settling
-    # trial reclaims the exemplars its own 'rather badly' steps left ("Reclaimed steps"), and a
-    # module whose stretches of one path return values 10 apart is split ("Split values").
-    # Its fields are Euclidean balls with linear activations and its d is capped at 1.5 k_d, with
-    # pa_j at c_j = 0, and an e_u may rejoin the module that left it: the readings it was tuned with.
+    # Ours: every extension (learner/extensions.py) with the constants it was tuned with in the
+    # first office: k_d 0.7, k_exp 5, no k_d/2 floor, σ = 0, k_z −1, Euclidean fields with linear
+    # activations, d capped at 1.5 k_d, pa_j at c_j = 0, an e_u free to rejoin the module that
+    # left it (docs/learner.md, "The `ours` preset"). Never the default: it contradicts the text.
     "ours": {
         "k_d": 0.7, "k_exp": 5, "d_floor_fraction": 1.0, "sigma_per_c_deg": 0.0, "k_z": -1.0,
         "growth_overlap": "centre", "zero_is_reward": False, "replay_beta": 1.0,

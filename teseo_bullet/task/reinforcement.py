@@ -40,6 +40,8 @@ class ReinforcementConfig:
         angle_cost: the shape of z's cost of a move at α from the goal direction, both 0 at
             0° and 1 at 180° (ours: ``linear``, |α| / 180°; ``cosine``, (1 − cos α) / 2, the
             share of the step's progress towards the goal that the move gives up, flat near 0°).
+        obstacle_cost: b̂'s charge for an obstacle the front sonar sees between the robot and
+            the goal, times (1 − r_front) (ours: 1, SPEC §7): what the way round it will cost.
     """
 
     safety_distance_m: float = 0.15
@@ -49,9 +51,10 @@ class ReinforcementConfig:
     facing_cone_deg: float = 45.0
     clear_run_is_free: bool = True
     angle_cost: str = "linear"
+    obstacle_cost: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("safety_distance_m", "clearance_m", "step_cost", "step_m", "facing_cone_deg"):
+        for name in ("safety_distance_m", "clearance_m", "step_cost", "step_m", "facing_cone_deg", "obstacle_cost"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"ReinforcementConfig.{name} must be a finite number >= 0, got {value!r}")
@@ -119,7 +122,7 @@ def b_estimate(
     cfg: ReinforcementConfig = ReinforcementConfig(),
     front_range_m: float | None = None,
 ) -> float:
-    """b̂ = −step_cost · d_goal / step_m − (1 − r_front) (SPEC §7), or 0 for a clear run.
+    """b̂ = −step_cost · d_goal / step_m − obstacle_cost · (1 − r_front) (SPEC §7), or 0 for a clear run.
 
     The expected total future reinforcement when no module wins: a cost per remaining step
     plus a penalty for an obstacle seen between the robot and the goal; ``front_sonar_reading``
@@ -134,4 +137,4 @@ def b_estimate(
         raise ValueError(f"b_estimate needs finite inputs, got {goal_distance_m!r}, {front_sonar_reading!r}")
     if cfg.clear_run_is_free and front_range_m is not None and float(front_range_m) >= d:
         return 0.0
-    return -cfg.step_cost * d / cfg.step_m - (1.0 - min(1.0, max(0.0, r)))
+    return -cfg.step_cost * d / cfg.step_m - cfg.obstacle_cost * (1.0 - min(1.0, max(0.0, r)))

@@ -72,6 +72,8 @@ def test_b_estimate():
     assert b_estimate(10.0, 1.0) == pytest.approx(-6.0)
     assert b_estimate(2.5, 0.4) == pytest.approx(-1.5 - 0.6)
     assert b_estimate(0.0, 0.0) == pytest.approx(-1.0)
+    three = ReinforcementConfig(obstacle_cost=3.0)            # the obstacle term weighed 3: −0.6 · 3
+    assert b_estimate(2.5, 0.4, three) == pytest.approx(-1.5 - 1.8)
 
 
 def test_b_estimate_of_a_clear_run_is_zero():
