@@ -205,7 +205,8 @@ class Controller:
 
     def keeps_prototype(self, j: int) -> bool:
         """Whether module j keeps pa_j whatever happens (a settled module, ``settle_factor``)."""
-        return any(hook(j) for hook in self._hooks["keeps_prototype"])
+        hooks = self._hooks["keeps_prototype"]
+        return bool(hooks) and any(hook(j) for hook in hooks)
 
     def critic(self, j: int, delta: float, beta: float | None = None) -> None:
         """Eq. 6.5 on module j, with β(δ) unless given: the only place b changes."""
@@ -245,7 +246,7 @@ class Controller:
         extra = cfg.k_d if cfg.growth_overlap == "spheres" else 0.0
         cl = st.classify(x, extra, cached=True)
         j = int(st.ex_module[cl.winner]) if cl.winner >= 0 else -1
-        if any(hook(self) for hook in self._hooks["takes_over"]):
+        if self._hooks["takes_over"] and any(hook(self) for hook in self._hooks["takes_over"]):
             return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cl.cand, cl.dist, -1,
                                      DecisionKind.TAKEOVER)
         if j < 0:
@@ -263,7 +264,7 @@ class Controller:
         l = rules.sample_l(mu, sigma, self._rng)                         # eq. 6.2
         s = rules.deviation(l, cfg.s_max_deg)                            # eq. 6.3
         action = rules.action(pa_deg, s)
-        if any(hook(self, x, action) for hook in self._hooks["vetoes"]):
+        if self._hooks["vetoes"] and any(hook(self, x, action) for hook in self._hooks["vetoes"]):
             return self._reflex_step(x, reflex_action_deg, reflex, b_estimate, cl.cand, cl.dist, -1,
                                      DecisionKind.VETO)
         self._pending = Pending(DecisionKind.NETWORK, j, action, x.copy(), members, a_j, l, mu, sigma)
@@ -322,12 +323,12 @@ class Controller:
         if not math.isfinite(float(b_estimate_next)):
             raise ValueError(f"b_estimate_next must be finite, got {b_estimate_next!r}")
         b_next = float(st.b[i]) if i >= 0 else float(b_estimate_next)
-        if any(hook(self, p, z, i) for hook in self._hooks["holds"]):
+        if self._hooks["holds"] and any(hook(self, p, z, i) for hook in self._hooks["holds"]):
             return self._close_step(p, z, z, Opportunity.CONTINUED, b_decided)
         z_total = z + (self._carry.take() if self._carry is not None else 0.0)
         for hook in self._hooks["pass_on"]:
             hook(self, p, z_total, b_next, i, x_next)
-        if any(hook(self, p, z_total, i) for hook in self._hooks["defers"]):
+        if self._hooks["defers"] and any(hook(self, p, z_total, i) for hook in self._hooks["defers"]):
             return self._close_step(p, z, math.nan, Opportunity.BRIDGED, b_decided)
         delta = rules.td_error(z_total, b_next, float(st.b[j]))   # eq. 6.5's bracket
         if p.kind != DecisionKind.NETWORK:
