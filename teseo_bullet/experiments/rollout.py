@@ -67,7 +67,7 @@ class Learner(Protocol):
     def end_trial(self, reached: bool) -> None: ...
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class StepRecord:
     """One decision step, as the steps table stores it (fields in the schema's order; the
     40-vector ``situation`` fills its 40 columns). Values are kept exactly as the env and the
