@@ -96,6 +96,17 @@ class RaceConfig:
     def threshold_steps(self) -> float:
         return self.threshold_factor * self.shortest_path_steps
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> RaceConfig:
+        """The config a race manifest's ``config`` describes (the inverse of :meth:`to_dict`)."""
+        seeds = list(d["seeds"])
+        if seeds != list(range(len(seeds))):
+            raise DatasetError(f"race config: seeds must be 0..K-1, got {seeds!r}")
+        return cls(algos=tuple(d["algos"]), env_steps=int(d["env_steps"]), seeds=len(seeds), world=str(d["world"]),
+                   eval_every=int(d["eval_every"]), max_steps=int(d["max_steps"]),
+                   teseo_trials=int(d["teseo_trials"]), threshold_factor=float(d["threshold_factor"]),
+                   consecutive=int(d["consecutive"]), shortest_path_steps=float(d["shortest_path_steps"]))
+
     def to_dict(self) -> dict[str, Any]:
         return {"algos": list(self.algos), "env_steps": self.env_steps, "seeds": list(range(self.seeds)),
                 "world": self.world, "eval_every": self.eval_every, "max_steps": self.max_steps,
@@ -347,14 +358,14 @@ class RacePlan:
     wipe: bool
 
 
-def load_race_manifest(out: Path, option: str = "--resume") -> dict[str, Any]:
+def load_race_manifest(out: Path, option: str = "--resume", hint: str = "give another --out") -> dict[str, Any]:
     p = out / "manifest.json"
     try:
         m = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise DatasetError(f"{p}: not a readable manifest ({exc})") from None
     if not isinstance(m, dict) or m.get("experiment") != EXPERIMENT:
-        raise DatasetError(f"{option} {out}: the folder holds a dataset that is not a race; give another --out")
+        raise DatasetError(f"{option} {out}: the folder holds a dataset that is not a race; {hint}")
     return m
 
 
@@ -501,15 +512,9 @@ def execute_race(plan: RacePlan, *, workers: int = 1, show_progress: bool = True
 # -- the figure ---------------------------------------------------------------------------
 
 
-def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
-    """PNG: steps to goal against training env steps (log x), mean ± std over seeds."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def draw_race(ax: Any, evals: Any, cfg: RaceConfig, title: str | None = None, legend: bool = True) -> None:
+    """Steps to goal against training env steps (log x) on ``ax``, mean ± std over seeds."""
     colors = {TESEO: "tab:red", "ppo": "tab:blue", "sac": "tab:green"}
-    fig, ax = plt.subplots(figsize=(7.5, 5.2))
     for method in cfg.methods:
         g = evals[evals["method"] == method]
         if g.empty:
@@ -520,7 +525,7 @@ def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
         s = by["steps"].std(ddof=0).to_numpy(float)
         n = int(g["seed"].nunique())
         label = {TESEO: "Teseo (default learner; one point per trial)"}.get(method, f"{method.upper()} (SB3 defaults)")
-        ax.plot(x, m, "-o", ms=3, color=colors.get(method), label=f"{label}, {n} seeds")
+        ax.plot(x, m, "-o", ms=3, color=colors.get(method), label=f"{label}, {n} seed{'s' if n != 1 else ''}")
         ax.fill_between(x, m - s, m + s, color=colors.get(method), alpha=0.2, lw=0)
     sp = cfg.shortest_path_steps
     ax.axhline(sp, color="k", ls="--", lw=1, label=f"shortest path ({sp:.1f} steps)")
@@ -529,13 +534,85 @@ def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
     ax.set_xscale("log")
     ax.set_xlabel("training environment steps (Teseo: cumulative, its trials included)")
     ax.set_ylabel("steps to goal (evaluation episode)")
-    ax.set_title(f"Race in {cfg.world}: mean ± std over seeds")
+    ax.set_title(title if title is not None else f"Race in {cfg.world}: mean ± std over seeds")
     ax.set_ylim(0, max(cfg.max_steps, cfg.threshold_steps) * 1.05)
-    # below the axes: a method that learns fills the lower right, one that does not the top
-    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
-    fig.tight_layout()
+    if legend:
+        # below the axes: a method that learns fills the lower right, one that does not the top
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
+
+
+def png_bytes(fig: Any, dpi: int = 120) -> bytes:
+    """The figure as PNG bytes without a timestamp or software tag: the same rows, the same bytes."""
+    import matplotlib.pyplot as plt
+
     buf = io.BytesIO()
-    # no timestamp or software tag in the PNG: the same rows give the same bytes
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
     plt.close(fig)
     return buf.getvalue()
+
+
+def read_race(out: str | Path) -> tuple[RaceConfig, Any, Any]:
+    """A race folder's config, evaluation episodes and criterion rows (pandas), checked against its manifest."""
+    import pyarrow.parquet as pq
+
+    from teseo_bullet.experiments.manifest import verify_file
+
+    out = Path(out)
+    if not out.is_dir():
+        raise DatasetError(f"{out}: not a folder (give a race folder, written by 'teseo-bullet race')")
+    m = load_race_manifest(out, "race", "give a folder written by 'teseo-bullet race'")
+    try:
+        cfg = RaceConfig.from_dict(m["config"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DatasetError(f"{out}/manifest.json: the race config is not readable ({exc})") from None
+    tables = {}
+    for rel in (EVALUATIONS_PATH, CRITERION_PATH):
+        entry = m.get("files", {}).get(rel)
+        if entry is None or not verify_file(out, rel, entry):
+            raise DatasetError(f"{out}/{rel}: missing or not the file the manifest lists; re-run the race with --resume")
+        tables[rel] = pq.read_table(out / rel).to_pandas()
+    return cfg, tables[EVALUATIONS_PATH], tables[CRITERION_PATH]
+
+
+def worlds_figure_bytes(races: Sequence[tuple[RaceConfig, Any]], dpi: int = 110, fmt: str = "png") -> bytes:
+    """One panel per race (world) of :func:`draw_race`, side by side, the legend below."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(races)
+    fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 4.4), squeeze=False, sharey=True)
+    for i, (ax, (cfg, evals)) in enumerate(zip(axes[0], races)):
+        draw_race(ax, evals, cfg, title=f"{cfg.world}: shortest path {cfg.shortest_path_steps:.1f} steps", legend=False)
+        ax.set_xlabel("training env steps (Teseo: cumulative)")
+        if i:
+            ax.set_ylabel("")
+    handles, labels = [], []
+    for ax in axes[0]:  # every method once, and each world's own shortest path
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            key = lab.split(",")[0].split(" (")[0]
+            if key not in [x.split(",")[0].split(" (")[0] for x in labels]:
+                handles.append(h)
+                labels.append("shortest path (its length in each title)" if key == "shortest path" else lab)
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 3), fontsize=7.5, frameon=False)
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    if fmt == "png":
+        return png_bytes(fig, dpi)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata={"Creator": None} if fmt == "svg" else None)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
+    """PNG: steps to goal against training env steps (log x), mean ± std over seeds."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    draw_race(ax, evals, cfg)
+    fig.tight_layout()
+    return png_bytes(fig, dpi)

@@ -31,7 +31,9 @@ def _run(monkeypatch, script: str, *argv: str) -> int:
 
 
 def test_every_script_is_tested():
-    assert sorted(p.stem for p in SCRIPTS.glob("*.py")) == sorted([*FIGURE_SCRIPTS, "table1", "learning_by_world"])
+    # race_by_world reads race folders: tests/experiments/test_race.py runs it on the smoke race
+    assert sorted(p.stem for p in SCRIPTS.glob("*.py")) == sorted([*FIGURE_SCRIPTS, "table1", "learning_by_world",
+                                                                   "race_by_world"])
 
 
 @pytest.mark.parametrize("script", FIGURE_SCRIPTS)

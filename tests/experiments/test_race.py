@@ -8,15 +8,17 @@ resumed copy with one unit removed recomputes that unit to the same bytes.
 from __future__ import annotations
 
 import json
+import runpy
 import shutil
 import sys
+from pathlib import Path
 
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
 from teseo_bullet.cli import main as cli_main
-from teseo_bullet.errors import ConfigError
+from teseo_bullet.errors import ConfigError, DatasetError
 from teseo_bullet.experiments.race import (
     CRITERION_SCHEMA,
     EVAL_SCHEMA,
@@ -24,6 +26,7 @@ from teseo_bullet.experiments.race import (
     criterion_rows,
     format_table,
     import_baselines,
+    read_race,
     steps_to_criterion,
     unit_path,
 )
@@ -124,3 +127,42 @@ def test_resume_keeps_finished_units_and_recomputes_a_missing_one_to_the_same_by
     capsys.readouterr()
     assert cli_main([*SMOKE, "--out", str(copy), "--resume"]) == 0
     assert "all 3 units already complete" in capsys.readouterr().out
+
+
+def test_read_race_gives_the_config_and_tables_back(smoke):
+    cfg, evals, crit = read_race(smoke)
+    manifest = json.loads((smoke / "manifest.json").read_text())
+    assert RaceConfig.from_dict(manifest["config"]) == cfg
+    assert cfg.to_dict() == {k: manifest["config"][k] for k in cfg.to_dict()}
+    assert cfg.seeds == 1 and cfg.algos == ("ppo", "sac") and cfg.env_steps == 200
+    assert len(evals) == 5 and list(crit["method"]) == ["teseo", "ppo", "sac"]
+    assert criterion_rows(evals, cfg)[0]["budget_env_steps"] == int(crit["budget_env_steps"][0])
+
+
+def test_read_race_refuses_a_folder_whose_files_do_not_match(smoke, tmp_path):
+    copy = tmp_path / "race"
+    shutil.copytree(smoke, copy)
+    (copy / "criterion.parquet").write_bytes(b"not parquet")
+    with pytest.raises(DatasetError, match="criterion.parquet: missing or not the file the manifest lists"):
+        read_race(copy)
+    with pytest.raises(DatasetError, match="not a folder"):
+        read_race(tmp_path / "nope")
+
+
+def test_the_race_by_world_script_draws_one_panel_per_race(smoke, tmp_path, monkeypatch, capsys):
+    script = Path(__file__).resolve().parents[2] / "analysis" / "race_by_world.py"
+
+    def run(*argv: str) -> int:
+        monkeypatch.setattr(sys, "argv", ["race_by_world.py", *argv])
+        with pytest.raises(SystemExit) as stop:
+            runpy.run_path(str(script), run_name="__main__")
+        return stop.value.code
+
+    out = tmp_path / "worlds.png"
+    assert run(str(smoke), str(smoke), "--out", str(out)) == 0
+    printed = capsys.readouterr().out
+    assert printed.count("office: shortest path 41.4 steps, 1 seed(s), 200 training env steps") == 2
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    assert run(str(tmp_path / "nope"), "--out", str(out)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a folder" in err[0]
