@@ -589,7 +589,7 @@ def worlds_figure_bytes(races: Sequence[tuple[RaceConfig, Any]], dpi: int = 110,
         if i:
             ax.set_ylabel("")
     handles, labels = [], []
-    for ax in axes[0]:  # every method once, and each world's own shortest path
+    for ax in axes[0]:  # one legend: every method once, one entry for the shortest paths
         for h, lab in zip(*ax.get_legend_handles_labels()):
             key = lab.split(",")[0].split(" (")[0]
             if key not in [x.split(",")[0].split(" (")[0] for x in labels]:
@@ -600,7 +600,8 @@ def worlds_figure_bytes(races: Sequence[tuple[RaceConfig, Any]], dpi: int = 110,
     if fmt == "png":
         return png_bytes(fig, dpi)
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata={"Creator": None} if fmt == "svg" else None)
+    with matplotlib.rc_context({"svg.hashsalt": "teseo_bullet"}):  # fixed ids, no date: the same bytes
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata={"Creator": None, "Date": None})
     plt.close(fig)
     return buf.getvalue()
 

@@ -163,6 +163,10 @@ def test_the_race_by_world_script_draws_one_panel_per_race(smoke, tmp_path, monk
     printed = capsys.readouterr().out
     assert printed.count("office: shortest path 41.4 steps, 1 seed(s), 200 training env steps") == 2
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    svgs = [tmp_path / "a.svg", tmp_path / "b.svg"]
+    for svg in svgs:  # the same folders, the same bytes (no date, fixed ids)
+        assert run(str(smoke), "--out", str(svg)) == 0
+    assert svgs[0].read_bytes() == svgs[1].read_bytes() and b"<svg" in svgs[0].read_bytes()[:2000]
     assert run(str(tmp_path / "nope"), "--out", str(out)) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a folder" in err[0]
