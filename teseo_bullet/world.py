@@ -419,6 +419,10 @@ KIND_RGBA = {"wall": (90, 90, 100, 255), "door_frame": (200, 60, 40, 255),
 
 # -- loading ------------------------------------------------------------------------------
 
+#: what a ``--world`` option takes, for every command's help
+WORLD_CHOICES = "a built-in world name, gen:N (the generated office of seed N) or a .toml file"
+
+
 def load_world(name_or_path: str | Path) -> World:
     """Load a built-in world by name (e.g. ``"office"``) or a world file by path.
 

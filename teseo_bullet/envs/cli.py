@@ -11,6 +11,7 @@ import numpy as np
 
 from teseo_bullet.angles import wrap_deg
 from teseo_bullet.task.situation import IR_SLICE
+from teseo_bullet.world import WORLD_CHOICES
 
 BEHAVIOUR_MARKS = ("avoid_collision", "move_to_goal", "track_boundary")
 
@@ -19,7 +20,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     from teseo_bullet.checks import MAX_SEED, MAX_STEPS
     from teseo_bullet.experiments.cli_run import add_env_set_option
 
-    parser.add_argument("--world", default="office", help="built-in world name or a .toml path (default: office)")
+    parser.add_argument("--world", default="office", help=f"{WORLD_CHOICES} (default: office)")
     parser.add_argument("--seed", type=int, default=0,
                         help=f"seed of the trial's noise and random start, 0 to {MAX_SEED} (default: 0)")
     parser.add_argument("--max-steps", type=int, default=300,

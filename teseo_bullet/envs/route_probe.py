@@ -28,6 +28,7 @@ from teseo_bullet.angles import DIRECTION_STEP_DEG, wrap_deg
 from teseo_bullet.envs.cli import run_trial
 from teseo_bullet.errors import ConfigError
 from teseo_bullet.nomad import ROBOT_RADIUS_M
+from teseo_bullet.world import WORLD_CHOICES
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -197,7 +198,7 @@ def _length(points: np.ndarray) -> float:
 def configure(parser: argparse.ArgumentParser) -> None:
     from teseo_bullet.experiments.cli_run import add_env_set_option
 
-    parser.add_argument("--world", default="office", help="built-in world name or a .toml path (default: office)")
+    parser.add_argument("--world", default="office", help=f"{WORLD_CHOICES} (default: office)")
     parser.add_argument("--deviations", default=",".join(f"{a:g}" for a in DEFAULT_DEVIATIONS), metavar="A,B,...",
                         help="deviations α, degrees relative to the goal direction (default: -90,-67.5,...,90)")
     parser.add_argument("--hold", default=f"{DEFAULT_HOLDS[0]}..{DEFAULT_HOLDS[-1]}", metavar="N..M|N,M,...",

@@ -28,6 +28,8 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from teseo_bullet.world import WORLD_CHOICES
+
 #: the paper's Table 1 means (teseo_bullet.paper.PAPER_TABLE1) and the tolerance the targets allow
 TABLE1_TOLERANCE = 0.35
 #: what ``--plot`` writes, and the columns a ``--csv`` file must have to be redrawn
@@ -184,7 +186,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_override_options(parser)
     parser.add_argument("--seeds", default="0,1,2", metavar="S,S,...",
                         help="experiment seeds of the office runs (default: 0,1,2; empty: none)")
-    parser.add_argument("--world", default="office", help="the world of the seeded runs (default: office)")
+    parser.add_argument("--world", default="office", help=f"the world of the seeded runs: {WORLD_CHOICES} (default: office)")
     parser.add_argument("--runs", type=int, default=15, help="runs per seed (default: 15)")
     parser.add_argument("--trials", type=int, default=15, help="trials per run (default: 15)")
     parser.add_argument("--generated", type=int, default=20, metavar="N",

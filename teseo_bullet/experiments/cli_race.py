@@ -13,6 +13,7 @@ from teseo_bullet import checks
 from teseo_bullet.checks import MAX_STEPS, MAX_WORKERS
 from teseo_bullet.errors import ConfigError
 from teseo_bullet.experiments.cli_run import add_resume_options
+from teseo_bullet.world import WORLD_CHOICES
 
 DEFAULT_OUT = Path("datasets/race")
 MAX_ENV_STEPS = 100_000_000
@@ -27,7 +28,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help=f"training environment steps per algorithm and seed, 1 to {MAX_ENV_STEPS:,} "
                              "(default 200,000)")
     parser.add_argument("--seeds", type=int, default=3, help=f"seeds 0..K-1, K from 1 to {MAX_SEEDS} (default 3)")
-    parser.add_argument("--world", default="office", help="built-in world name or .toml file (default: office)")
+    parser.add_argument("--world", default="office", help=f"{WORLD_CHOICES} (default: office)")
     parser.add_argument("--eval-every", type=int, default=None,
                         help="one deterministic evaluation episode every M training env steps, 1 to --env-steps "
                              "(default: --env-steps / 20)")

@@ -12,6 +12,7 @@ from pathlib import Path
 from teseo_bullet import checks
 from teseo_bullet.checks import MAX_SEED, MAX_STEPS, MAX_WORKERS
 from teseo_bullet.errors import ConfigError
+from teseo_bullet.world import WORLD_CHOICES
 
 DEFAULT_OUT = Path("datasets")
 
@@ -70,7 +71,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "at most 99 trials per run in all")
     parser.add_argument("--seed", type=int, default=0, help=f"experiment seed, 0 to {MAX_SEED} (default 0)")
     parser.add_argument("--world", default=None,
-                        help="built-in world name or .toml file for the learning phases (default: office); "
+                        help=f"{WORLD_CHOICES}, for the learning phases (default: office); "
                              "it needs a 'probe' region")
     parser.add_argument("--max-steps", type=int, default=None,
                         help=f"decision steps after which a trial is truncated, 1 to {MAX_STEPS:,} (default 300)")

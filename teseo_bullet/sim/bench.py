@@ -15,11 +15,13 @@ import os
 import platform
 import time
 
+from teseo_bullet.world import WORLD_CHOICES
+
 MAX_BENCH_STEPS = 1_000_000
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--world", default="office", help="built-in world name or .toml path (default: office)")
+    parser.add_argument("--world", default="office", help=f"{WORLD_CHOICES} (default: office)")
     parser.add_argument("--steps", type=int, default=600, help=f"decision steps to time, 10 to {MAX_BENCH_STEPS:,} (default: 600)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the heuristic and the sensor noise (0 to 2**63 - 1)")
 

@@ -6,6 +6,7 @@ import argparse
 import math
 
 from teseo_bullet.errors import ConfigError
+from teseo_bullet.world import WORLD_CHOICES
 
 VIEWS = ("overview", "follow", "top")
 
@@ -22,7 +23,7 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--world", default="office", help="built-in world name or .toml path (default: office)")
+    parser.add_argument("--world", default="office", help=f"{WORLD_CHOICES} (default: office)")
     parser.add_argument("--out", default="snapshot.png",
                         help="PNG file to write, in an existing folder (default: snapshot.png)")
     parser.add_argument("--size", default="960x720", help="image size WIDTHxHEIGHT, each 16 to 4096 (default: 960x720)")
