@@ -541,12 +541,15 @@ def draw_race(ax: Any, evals: Any, cfg: RaceConfig, title: str | None = None, le
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
 
 
-def png_bytes(fig: Any, dpi: int = 120) -> bytes:
-    """The figure as PNG bytes without a timestamp or software tag: the same rows, the same bytes."""
+def image_bytes(fig: Any, fmt: str = "png", dpi: int = 120) -> bytes:
+    """The figure as PNG or SVG bytes without a date, software tag or random ids: the same rows, the same bytes."""
+    import matplotlib
     import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    metadata = {"Software": None} if fmt == "png" else {"Creator": None, "Date": None}
+    with matplotlib.rc_context({"svg.hashsalt": "teseo_bullet"}):
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
     plt.close(fig)
     return buf.getvalue()
 
@@ -588,22 +591,15 @@ def worlds_figure_bytes(races: Sequence[tuple[RaceConfig, Any]], dpi: int = 110,
         ax.set_xlabel("training env steps (Teseo: cumulative)")
         if i:
             ax.set_ylabel("")
-    handles, labels = [], []
-    for ax in axes[0]:  # one legend: every method once, one entry for the shortest paths
+    legend: dict[str, Any] = {}  # one entry per method and line, in the first panel's order
+    for ax in axes[0]:
         for h, lab in zip(*ax.get_legend_handles_labels()):
-            key = lab.split(",")[0].split(" (")[0]
-            if key not in [x.split(",")[0].split(" (")[0] for x in labels]:
-                handles.append(h)
-                labels.append("shortest path (its length in each title)" if key == "shortest path" else lab)
+            key = lab.split(" (")[0]
+            legend.setdefault(key, (h, "shortest path (its length in each title)" if key == "shortest path" else lab))
+    handles, labels = zip(*legend.values())
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 3), fontsize=7.5, frameon=False)
     fig.tight_layout(rect=(0, 0.12, 1, 1))
-    if fmt == "png":
-        return png_bytes(fig, dpi)
-    buf = io.BytesIO()
-    with matplotlib.rc_context({"svg.hashsalt": "teseo_bullet"}):  # fixed ids, no date: the same bytes
-        fig.savefig(buf, format=fmt, dpi=dpi, metadata={"Creator": None, "Date": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return image_bytes(fig, fmt, dpi)
 
 
 def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
@@ -616,4 +612,4 @@ def figure_bytes(evals: Any, cfg: RaceConfig, dpi: int = 120) -> bytes:
     fig, ax = plt.subplots(figsize=(7.5, 5.2))
     draw_race(ax, evals, cfg)
     fig.tight_layout()
-    return png_bytes(fig, dpi)
+    return image_bytes(fig, "png", dpi)
