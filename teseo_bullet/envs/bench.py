@@ -60,6 +60,7 @@ class TrialResult:
     ratio: float  # steps × step length / shortest path (inf when not reached)
     collisions: int  # steps with a bumper pressed
     low_collisions: int  # of which every obstacle touched is lower than the range sensors (felt only by the bumpers)
+    post_collisions: int  # of the others, those where every obstacle touched is a door frame's post or low
     emergencies: int
     longest_emergency_run: int
     reflex_s: float  # wall time inside Reflexes.propose
@@ -117,11 +118,16 @@ def run_case(case: TrialCase) -> TrialResult:
 
     sim._bumpers = recorded_bumpers  # type: ignore[method-assign]
     heights = {ob.name: ob.height for ob in env.world.obstacles}
-    low = [0]
+    posts = {ob.name for ob in env.world.obstacles if ob.kind == "door_frame"}
+    counts = [0, 0]  # contact steps touching low obstacles only; door posts (and low obstacles) only
 
     def on_step(info: dict[str, Any]) -> None:
-        if info["collision"] and touched and all(heights[n] < sensor_z for n in touched):
-            low[0] += 1
+        if info["collision"] and touched:
+            unseen = {n for n in touched if heights[n] < sensor_z}
+            if unseen == touched:
+                counts[0] += 1
+            elif touched - unseen <= posts:
+                counts[1] += 1
         touched.clear()
 
     try:
@@ -133,7 +139,7 @@ def run_case(case: TrialCase) -> TrialResult:
     step = env.config.step_m
     ratio = rec["steps"] * step / shortest if rec["reached"] and shortest > 0 else math.inf
     return TrialResult(case.world, case.start, case.noise, bool(rec["reached"]), int(rec["steps"]), float(shortest), float(ratio),
-                       int(rec["collisions"]), low[0], int(rec["emergencies"]), int(rec["longest_emergency_run"]),
+                       int(rec["collisions"]), counts[0], counts[1], int(rec["emergencies"]), int(rec["longest_emergency_run"]),
                        spent[0], timer.seconds)
 
 
@@ -186,6 +192,7 @@ def summary(results: list[TrialResult]) -> dict[str, Any]:
         "ratio_quantiles": {q: float(np.quantile(ratios, q)) for q in (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)} if len(ratios) else {},
         "trials_with_contact": sum(r.collisions > 0 for r in results),
         "trials_with_seen_contact": sum(r.collisions > r.low_collisions for r in results),
+        "trials_with_other_contact": sum(r.collisions > r.low_collisions + r.post_collisions for r in results),
         "longest_emergency_run": max((r.longest_emergency_run for r in results), default=0),
         "reflex_us_per_decision": 1e6 * reflex / max(1, steps),
         "reflex_share_of_engine": reflex / engine if engine > 0 else math.nan,
@@ -259,7 +266,8 @@ def main(args: argparse.Namespace) -> int:
               .format(*q.values()) + "  (steps × 0.25 m over the planner's shortest path, reached trials)")
     print(f"  trials with a contact    {s['trials_with_contact']}/{n} ({s['trials_with_contact'] / n:.1%}); "
           f"with something the range sensors see: {s['trials_with_seen_contact']}/{n} "
-          f"({s['trials_with_seen_contact'] / n:.1%})")
+          f"({s['trials_with_seen_contact'] / n:.1%}); with anything but a door post or an obstacle below the "
+          f"sensors: {s['trials_with_other_contact']}/{n} ({s['trials_with_other_contact'] / n:.1%})")
     print(f"  longest emergency run    {s['longest_emergency_run']} consecutive stops")
     print(f"  reflexes' compute        {s['reflex_us_per_decision']:.0f} us per decision, "
           f"{s['reflex_share_of_engine']:.1%} of the time inside PyBullet")

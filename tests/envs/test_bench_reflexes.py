@@ -5,9 +5,9 @@ import math
 from teseo_bullet.envs.bench import TrialCase, TrialResult, cases_for, route_spread, summary, worst
 
 
-def result(world, start, noise, steps, reached=True):
+def result(world, start, noise, steps, reached=True, contacts=(0, 0, 0)):
     ratio = steps * 0.25 / 10.0 if reached else math.inf
-    return TrialResult(world, start, noise, reached, steps, 10.0, ratio, 0, 0, 0, 0, 0.0, 1.0)
+    return TrialResult(world, start, noise, reached, steps, 10.0, ratio, *contacts, 0, 0, 0.0, 1.0)
 
 
 def test_noise_seeds_repeat_only_the_own_start():
@@ -36,6 +36,14 @@ def test_summary_and_worst_read_the_first_noise_seed_only():
     s = summary(results)
     assert s["trials"] == 2 and s["reached"] == 2
     assert [r.world for r in worst(results)] == ["b", "a"]
+
+
+def test_contacts_are_counted_by_what_was_touched():
+    # (contact steps, of which only obstacles below the sensors, of the rest only door posts)
+    results = [result("a", 0, 0, 40, contacts=(3, 3, 0)), result("b", 0, 0, 40, contacts=(2, 1, 1)),
+               result("c", 0, 0, 40, contacts=(2, 0, 1)), result("d", 0, 0, 40), result("e", 0, 0, 40, contacts=(1, 0, 0))]
+    s = summary(results)
+    assert (s["trials_with_contact"], s["trials_with_seen_contact"], s["trials_with_other_contact"]) == (4, 3, 2)
 
 
 def test_env_set_items_reach_every_case_and_its_replay():
