@@ -196,6 +196,37 @@ def route_spread(steps: pd.DataFrame, *, near_m: float = 0.05) -> pd.DataFrame:
     return out.astype({"median_m": np.float64, "far_share": np.float64})
 
 
+def field_cover(steps: pd.DataFrame, *, radius: float = 0.4, metric: str = "l1") -> pd.DataFrame:
+    """How many fields of one width it takes to cover each run's situations, whatever the learner did.
+
+    The situations of a run are taken in order (trial, step); each that lies at ``radius`` or
+    more, in the distance ``metric`` names (the learner's readings: ``"l1"``, ``"euclidean"``,
+    ``"squared"``), from every centre kept so far becomes a centre. That is what fields of that
+    width need to hold the run's situations if centres stay where they were made; a learner
+    that tunes (eq. 6.6) and widens its fields may need fewer. Returns one row per run:
+    ``run, situations, centres``.
+    """
+    from teseo_bullet.analysis.maps import SITUATION_COLUMNS
+    from teseo_bullet.learner.config import METRICS
+    from teseo_bullet.learner.rules import distances
+
+    _require(steps, ["run", "trial", "step", *SITUATION_COLUMNS], "field_cover")
+    _positive_distance("radius", radius)
+    if metric not in METRICS:
+        raise ValueError(f"field_cover: metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    rows = []
+    for run, r in steps.sort_values(["run", "trial", "step"], kind="stable").groupby("run", sort=True):
+        X = r[list(SITUATION_COLUMNS)].to_numpy(np.float64)
+        centres = np.empty_like(X)
+        n = 0
+        for x in X:
+            if n == 0 or distances(centres[:n].copy(), x, metric).min() >= radius:
+                centres[n] = x
+                n += 1
+        rows.append({"run": run, "situations": len(X), "centres": n})
+    return pd.DataFrame(rows, columns=["run", "situations", "centres"]).astype(np.int64)
+
+
 def exemplar_origins(steps: pd.DataFrame) -> pd.DataFrame:
     """Where the exemplars come from: each step that made one, and its nearest earlier one.
 

@@ -290,6 +290,31 @@ def test_exemplar_origins_by_hand():
         T.exemplar_origins(pd.DataFrame(rows).drop(columns="n_exemplars"))
 
 
+def test_field_cover_by_hand():
+    from teseo_bullet.analysis.maps import SITUATION_COLUMNS
+
+    base = {c: 1.0 for c in SITUATION_COLUMNS}
+    # run 0, in order: A; B = A with ir_00 0.7 (L1 0.3, squared 0.09); C = A with ir_00 0.5 and
+    # sonar_00 0.8 (from A: L1 0.7, squared 0.29; from B: L1 0.4, squared 0.05); D = A again.
+    # L1 at 0.4: A, then B is covered (0.3), C is not (0.7 from A) and D is A: 2 centres.
+    # Squared at 0.4: A covers all; at 0.08: A, B (0.09), C (0.05 from B) covered: 2.
+    a, b = dict(base), base | {"ir_00": 0.7}
+    c = base | {"ir_00": 0.5, "sonar_00": 0.8}
+    rows = [{"run": 0, "trial": t, "step": k, **v} for t, k, v in ((1, 0, a), (1, 1, b), (2, 0, c), (2, 1, a))]
+    rows.append({"run": 1, "trial": 1, "step": 0, **c})
+    steps = pd.DataFrame(rows).iloc[::-1]  # any row order
+    assert T.field_cover(steps).values.tolist() == [[0, 4, 2], [1, 1, 1]]
+    assert T.field_cover(steps, metric="squared")["centres"].tolist() == [1, 1]
+    assert T.field_cover(steps, metric="squared", radius=0.08)["centres"].tolist() == [2, 1]
+    assert T.field_cover(steps, metric="euclidean", radius=0.31)["centres"].tolist() == [2, 1]  # B 0.3, C 0.539
+    with pytest.raises(ValueError, match="metric"):
+        T.field_cover(steps, metric="cosine")
+    with pytest.raises(ValueError, match="radius"):
+        T.field_cover(steps, radius=0.0)
+    with pytest.raises(KeyError, match="field_cover needs"):
+        T.field_cover(steps.drop(columns="goal_7"))
+
+
 def test_reflex_consistency_by_hand():
     # run 0: trial 1 at (0, 0) proposing 0° and at (1, 0) proposing 90°; trial 2 passes 5 mm
     # from the first place proposing 0° (same), 8 mm from the second proposing −270° (the same
