@@ -15,7 +15,7 @@ from teseo_bullet.angles import N_DIRECTIONS
 from teseo_bullet.errors import ConfigError
 
 ACTIVATIONS = ("linear", "quadratic")
-OVERLAP_TESTS = ("spheres", "centre")
+OVERLAP_TESTS = ("spheres", "every", "centre")
 TD_MODES = ("step", "module")
 SIGMA_READINGS = ("std", "variance")
 METRICS = ("l1", "euclidean", "squared")
@@ -58,8 +58,8 @@ class LearnerConfig:
     """κ of eq. 6.2's σ, degrees: σ = κ · c_j ('proportional to c_j', see sigma_reading); σ = 0: l = μ, no draw."""
     activation: str = "quadratic"
     """Exemplar activation: 'linear' a = max(0, 1 − r/d) or 'quadratic' a = max(0, 1 − (r/d)²)."""
-    growth_overlap: str = "spheres"
-    """Growth's overlap test: 'spheres' ‖x − v‖ < k_d + d_j, or 'centre' ‖x − v‖ < d_j."""
+    growth_overlap: str = "every"
+    """Growth's overlap test: 'spheres' r < k_d + d_j for one of the module's exemplars, 'every' for all of them, or 'centre' r < d_j for one."""
     unassigned_radius: float | None = None
     """Field width of an exemplar of no module (§6.3); None = k_d."""
     d_max: float | None = math.inf

@@ -243,7 +243,7 @@ class Controller:
         for hook in self._hooks["on_decide"]:
             hook(self, b_estimate)
         # §4.1, screened wide enough for growth's overlap test too (one pass serves both).
-        extra = cfg.k_d if cfg.growth_overlap == "spheres" else 0.0
+        extra = 0.0 if cfg.growth_overlap == "centre" else cfg.k_d
         cl = st.classify(x, extra, cached=True)
         j = int(st.ex_module[cl.winner]) if cl.winner >= 0 else -1
         if self._hooks["takes_over"] and any(hook(self) for hook in self._hooks["takes_over"]):
@@ -283,13 +283,14 @@ class Controller:
             # The most active exemplar belongs to no module (§6.3): it is the one growth assigns.
             new_v = st.centres[winner].copy()
             new_r = float(st.radius[winner])
-            cand, dist = st.near(new_v, new_r if cfg.growth_overlap == "spheres" else 0.0)
+            cand, dist = st.near(new_v, 0.0 if cfg.growth_overlap == "centre" else new_r)
         else:
             new_v, new_r = x, cfg.k_d
         # §6.3: an e_u left by module j's 'rather badly' step "needs to be classified into a
         # different module", so growth does not put it back into j (reclassify_elsewhere).
         exclude = int(st.ex_judged[winner]) if winner >= 0 and cfg.reclassify_elsewhere else -1
-        m = rules.growth_target(cand, dist, st.ex_module, st.d, st.pa, pa_idx, new_r, cfg, exclude)   # §5.2
+        m = rules.growth_target(cand, dist, st.ex_module, st.d, st.pa, pa_idx, new_r, cfg, exclude,   # §5.2
+                                lambda j: st.member_distances(j, new_v))
         if m < 0:
             m = st.add_module(float(b_estimate), pa_idx)
         if winner >= 0:

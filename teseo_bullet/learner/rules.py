@@ -9,6 +9,7 @@ indices (0 … n_directions − 1, index k at k · 360/n_directions).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -162,13 +163,16 @@ def closer_prototype(action_deg: float, pa_idx: int, config: LearnerConfig) -> i
 # ---------------------------------------------------------------- §5.2 growth
 def growth_target(cand: np.ndarray, dist: np.ndarray, ex_module: np.ndarray, d: np.ndarray,
                   pa: np.ndarray, pa_idx: int, new_r: float, config: LearnerConfig,
-                  exclude: int = -1) -> int:
+                  exclude: int = -1, member_distances: Callable[[int], np.ndarray] | None = None) -> int:
     """§5.2: the module a new exemplar joins, or −1 to found a new one.
 
-    It joins a module when its field overlaps one of the module's exemplar fields and the
-    reflex equals the module's prototype; among several, the module owning the nearest such
-    exemplar. ``cand``/``dist``: exemplars near the new one and their distances;
-    ``ex_module``, ``d``, ``pa``: the store's arrays. Module ``exclude`` (≥ 0) is never joined.
+    It joins a module when its field overlaps the module's exemplar fields and the reflex
+    equals the module's prototype; among several, the module owning the nearest overlapping
+    exemplar. "Overlaps" is ``config.growth_overlap``: one of the fields (``spheres``), every
+    one of them (``every``: ``member_distances(m)`` gives the distances of all of module m's
+    exemplars from the new one), or one field holding the new centre (``centre``).
+    ``cand``/``dist``: exemplars near the new one and their distances; ``ex_module``, ``d``,
+    ``pa``: the store's arrays. Module ``exclude`` (≥ 0) is never joined.
     """
     if cand.size == 0:
         return -1
@@ -176,11 +180,17 @@ def growth_target(cand: np.ndarray, dist: np.ndarray, ex_module: np.ndarray, d: 
     assigned = mods >= 0
     safe = np.where(assigned, mods, 0)
     d_mod = d[safe]
-    if config.growth_overlap == "spheres":
-        overlap = dist < reach(d_mod, new_r, config.metric)
-    else:
+    if config.growth_overlap == "centre":
         overlap = dist < d_mod
+    else:
+        overlap = dist < reach(d_mod, new_r, config.metric)
     ok = assigned & overlap & (pa[safe] == pa_idx) & (mods != exclude)
+    if config.growth_overlap == "every" and np.any(ok):
+        if member_distances is None:
+            raise ValueError("growth_overlap 'every' needs member_distances")
+        for m in np.unique(mods[ok]):
+            if not np.all(member_distances(int(m)) < reach(d[m], new_r, config.metric)):
+                ok &= mods != m
     if not np.any(ok):
         return -1
     pos = np.flatnonzero(ok)

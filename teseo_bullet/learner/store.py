@@ -213,6 +213,10 @@ class Store:
     def distances(self, centres: np.ndarray, x: np.ndarray) -> np.ndarray:
         return rules.distances(centres, x, self.config.metric)
 
+    def member_distances(self, j: int, x: np.ndarray) -> np.ndarray:
+        """Distances r of x from every exemplar of module j."""
+        return self.distances(self.centres[: self.n_e][self.ex_module[: self.n_e] == j], x)
+
     def screen_bound(self, radius: np.ndarray, extra: float) -> np.ndarray:
         """Bound on the squared Euclidean distance that keeps every exemplar within reach."""
         reach = rules.reach(radius, extra, self.config.metric)

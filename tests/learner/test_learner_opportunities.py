@@ -59,6 +59,22 @@ def test_centre_overlap_test_is_stricter():
     assert ctl.n_modules == 2
 
 
+@pytest.mark.parametrize("overlap, x, joins", [
+    # Module 0 holds exemplars at (0, 0) and (0.9, 0), width 0.4 (L1); a new field of width 0.4
+    # meets an exemplar's iff r < 0.8. From (1.6, 0): 0.7 from the second, 1.6 from the first.
+    ("spheres", [1.6, 0.0], True),
+    ("every", [1.6, 0.0], False),
+    ("every", [0.5, 0.1], True),       # 0.6 and 0.5: it meets both
+    ("centre", [0.5, 0.1], False),     # neither holds its centre (r < 0.4)
+])
+def test_overlap_with_one_or_every_field_of_the_module(overlap, x, joins):
+    ctl = build([[0.0, 0.0], [0.9, 0.0]], [0, 0], [0.0, 0.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0],
+                growth_overlap=overlap)
+    d = ctl.decide(x, 0.0, None, -2.0)
+    assert d.source == "reflex" and ctl.n_exemplars == 3
+    assert (ctl.n_modules == 1) is joins
+
+
 def test_growth_joins_the_module_of_the_nearest_qualifying_exemplar():
     ctl = build([[0.0, 0.0], [1.5, 0.0]], [0, 1], [0.0, 0.0], b=[-1.0, -1.0], d=[0.4, 0.4], c=[0, 0],
                 pa_deg=[0.0, 0.0])

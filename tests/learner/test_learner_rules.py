@@ -98,11 +98,17 @@ def test_prototypes_nearest_and_strictly_closer():
 def test_growth_joins_the_module_of_the_nearest_overlapping_exemplar_with_the_same_prototype():
     ex_module, d, pa = np.array([0, 1, 1, -1]), np.array([0.4, 0.4]), np.array([2, 2])
     cand, dist = np.arange(4), np.array([0.7, 0.5, 0.9, 0.1])
-    assert rules.growth_target(cand, dist, ex_module, d, pa, 2, 0.4, CFG) == 1
-    assert rules.growth_target(cand, dist, ex_module, d, pa, 2, 0.4, CFG, exclude=1) == 0
-    assert rules.growth_target(cand, dist, ex_module, d, pa, 3, 0.4, CFG) == -1   # another prototype
+    one = LearnerConfig(growth_overlap="spheres")
+    assert rules.growth_target(cand, dist, ex_module, d, pa, 2, 0.4, one) == 1
+    assert rules.growth_target(cand, dist, ex_module, d, pa, 2, 0.4, one, exclude=1) == 0
+    assert rules.growth_target(cand, dist, ex_module, d, pa, 3, 0.4, one) == -1   # another prototype
     centre = LearnerConfig(growth_overlap="centre")
     assert rules.growth_target(cand, dist, ex_module, d, pa, 2, 0.4, centre) == -1  # no r < d_j
+    every = LearnerConfig(growth_overlap="every")
+    members = {0: np.array([0.7]), 1: np.array([0.5, 0.9])}.__getitem__   # module 1's second is 0.9 away
+    assert rules.growth_target(cand, dist, ex_module, d, pa, 2, 0.4, every, member_distances=members) == 0
+    with pytest.raises(ValueError, match="member_distances"):
+        rules.growth_target(cand, dist, ex_module, d, pa, 2, 0.4, every)
 
 
 def test_paper_runs_no_part_and_ours_runs_every_one():
