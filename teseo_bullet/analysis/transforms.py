@@ -220,7 +220,7 @@ def field_cover(steps: pd.DataFrame, *, radius: float = 0.4, metric: str = "l1")
         centres = np.empty_like(X)
         n = 0
         for x in X:
-            if n == 0 or distances(centres[:n].copy(), x, metric).min() >= radius:
+            if n == 0 or distances(centres[:n], x, metric).min() >= radius:
                 centres[n] = x
                 n += 1
         rows.append({"run": run, "situations": len(X), "centres": n})
