@@ -196,6 +196,45 @@ def route_spread(steps: pd.DataFrame, *, near_m: float = 0.05) -> pd.DataFrame:
     return out.astype({"median_m": np.float64, "far_share": np.float64})
 
 
+def situation_spread(steps: pd.DataFrame, *, metric: str = "l1") -> pd.DataFrame:
+    """How far apart a trial's consecutive situations lie, against how far its situations lie from
+    the previous trial's.
+
+    A module that keeps one step of a route wants a field wider than the second distance (the
+    same step, trial after trial) and narrower than the first (the next step). For every trial
+    t ≥ 2 of a run, in the distance ``metric`` names (the learner's readings: ``"l1"``,
+    ``"euclidean"``, ``"squared"``) over the 40 components: ``step_median``, the median distance
+    between consecutive situations of the trial (NaN for a one-step trial), and
+    ``previous_median``, the median over its situations of the distance to the nearest situation
+    of trial t − 1. Returns one row per (run, trial) that has a previous trial: ``run, trial,
+    steps, step_median, previous_median``.
+    """
+    from teseo_bullet.analysis.maps import SITUATION_COLUMNS
+    from teseo_bullet.learner.config import METRICS
+    from teseo_bullet.learner.rules import distances
+
+    _require(steps, ["run", "trial", "step", *SITUATION_COLUMNS], "situation_spread")
+    if metric not in METRICS:
+        raise ValueError(f"situation_spread: metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    rows = []
+    ordered = steps.sort_values(["run", "trial", "step"], kind="stable")
+    for run, r in ordered.groupby("run", sort=True):
+        by_trial = {t: q[list(SITUATION_COLUMNS)].to_numpy(np.float64) for t, q in r.groupby("trial", sort=True)}
+        for trial, X in by_trial.items():
+            prev = by_trial.get(trial - 1)
+            if prev is None or not len(prev) or not len(X):
+                continue
+            step = [distances(X[i - 1:i], X[i], metric)[0] for i in range(1, len(X))]
+            nearest = [distances(prev, x, metric).min() for x in X]
+            rows.append({"run": run, "trial": trial, "steps": len(X),
+                         "step_median": float(np.median(step)) if step else math.nan,
+                         "previous_median": float(np.median(nearest))})
+    out = pd.DataFrame(rows, columns=["run", "trial", "steps", "step_median", "previous_median"])
+    for c in ("run", "trial", "steps"):
+        out[c] = out[c].astype(np.int64)
+    return out.astype({"step_median": np.float64, "previous_median": np.float64})
+
+
 def field_cover(steps: pd.DataFrame, *, radius: float = 0.4, metric: str = "l1") -> pd.DataFrame:
     """How many fields of one width it takes to cover each run's situations, whatever the learner did.
 

@@ -60,8 +60,8 @@ class LearnerConfig:
     """Exemplar activation: 'linear' a = max(0, 1 − r/d) or 'quadratic' a = max(0, 1 − (r/d)²)."""
     growth_overlap: str = "every"
     """Growth's overlap test: 'spheres' r < k_d + d_j for one of the module's exemplars, 'every' for all of them, or 'centre' r < d_j for one."""
-    unassigned_radius: float | None = None
-    """Field width of an exemplar of no module (§6.3); None = k_d."""
+    unassigned_radius: float | str | None = None
+    """Field width of an exemplar of no module (§6.3); None = k_d; 'module' = the width d_j of the module whose 'badly' step left it, after its decrease."""
     d_max: float | None = math.inf
     """Cap on d_j's growth on reward; math.inf = none (the chapter's text), None = 1.5 k_d (ours)."""
     k_exp_at_zero: bool = True
@@ -170,7 +170,7 @@ class LearnerConfig:
             raise ConfigError(f"learner config: settle_anchor must be a number in [0, 1], got {self.settle_anchor!r}")
         for name in ("split_values", "settle_factor"):
             non_negative(name)
-        if self.unassigned_radius is not None:
+        if self.unassigned_radius is not None and self.unassigned_radius != "module":
             positive("unassigned_radius")
         if self.d_max is not None and not (isinstance(self.d_max, (int, float)) and self.d_max >= self.k_d):
             raise ConfigError(f"learner config: d_max must be ≥ k_d = {self.k_d}, got {self.d_max!r}")
@@ -194,7 +194,9 @@ class LearnerConfig:
     @property
     def u_radius(self) -> float:
         """Width of an unassigned exemplar's receptive field."""
-        return self.k_d if self.unassigned_radius is None else float(self.unassigned_radius)
+        if self.unassigned_radius is None or self.unassigned_radius == "module":
+            return self.k_d
+        return float(self.unassigned_radius)
 
     @property
     def direction_step_deg(self) -> float:

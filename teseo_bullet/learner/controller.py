@@ -374,7 +374,8 @@ class Controller:
             if cfg.critic_when_badly:
                 self.critic(j, delta)                                                   # eq. 6.5 (§5.1)
             self._shrink(j)
-            e = st.add_exemplar(p.x, -1, cfg.u_radius, judged=j)
+            width = float(st.d[j]) if cfg.unassigned_radius == "module" else cfg.u_radius
+            e = st.add_exemplar(p.x, -1, width, judged=j)
             for hook in self._hooks["on_badly"]:
                 hook(self, e, j)
         return opportunity
@@ -477,7 +478,8 @@ class Controller:
         centres (n, n_inputs) in any real values; exemplar_module (n,) ints in [−1, n_modules);
         weights (n,) degrees; b, d, c, pa_deg (n_modules,) with d > 0, c ≥ 0 integers and
         pa_deg multiples of 360/n_directions; settled (n_modules,) booleans, default all False
-        (True needs a config with settled routes). Exemplars of module −1 get width ``u_radius``.
+        (True needs a config with settled routes). Exemplars of module −1 get width ``u_radius``
+        (k_d when ``unassigned_radius`` is ``"module"``: no module judged them).
         Raises ``ConfigError`` naming the offending argument.
         """
         ctl = cls(config, rng)

@@ -295,9 +295,9 @@ def test_field_cover_by_hand():
 
     base = {c: 1.0 for c in SITUATION_COLUMNS}
     # run 0, in order: A; B = A with ir_00 0.7 (L1 0.3, squared 0.09); C = A with ir_00 0.5 and
-    # sonar_00 0.8 (from A: L1 0.7, squared 0.29; from B: L1 0.4, squared 0.05); D = A again.
+    # sonar_00 0.8 (from A: L1 0.7, squared 0.29; from B: L1 0.4, squared 0.08); D = A again.
     # L1 at 0.4: A, then B is covered (0.3), C is not (0.7 from A) and D is A: 2 centres.
-    # Squared at 0.4: A covers all; at 0.08: A, B (0.09), C (0.05 from B) covered: 2.
+    # Squared at 0.4: A covers all; at 0.085: A, B (0.09), C (0.08 from B) covered: 2.
     a, b = dict(base), base | {"ir_00": 0.7}
     c = base | {"ir_00": 0.5, "sonar_00": 0.8}
     rows = [{"run": 0, "trial": t, "step": k, **v} for t, k, v in ((1, 0, a), (1, 1, b), (2, 0, c), (2, 1, a))]
@@ -305,7 +305,8 @@ def test_field_cover_by_hand():
     steps = pd.DataFrame(rows).iloc[::-1]  # any row order
     assert T.field_cover(steps).values.tolist() == [[0, 4, 2], [1, 1, 1]]
     assert T.field_cover(steps, metric="squared")["centres"].tolist() == [1, 1]
-    assert T.field_cover(steps, metric="squared", radius=0.08)["centres"].tolist() == [2, 1]
+    assert T.field_cover(steps, metric="squared", radius=0.085)["centres"].tolist() == [2, 1]
+    assert T.field_cover(steps, metric="squared", radius=0.075)["centres"].tolist() == [3, 1]
     assert T.field_cover(steps, metric="euclidean", radius=0.31)["centres"].tolist() == [2, 1]  # B 0.3, C 0.539
     with pytest.raises(ValueError, match="metric"):
         T.field_cover(steps, metric="cosine")
@@ -313,6 +314,32 @@ def test_field_cover_by_hand():
         T.field_cover(steps, radius=0.0)
     with pytest.raises(KeyError, match="field_cover needs"):
         T.field_cover(steps.drop(columns="goal_7"))
+
+
+def test_situation_spread_by_hand():
+    from teseo_bullet.analysis.maps import SITUATION_COLUMNS
+
+    base = {c: 1.0 for c in SITUATION_COLUMNS}
+    # the situations of test_field_cover_by_hand: A; B = A with ir_00 0.7; C = A with ir_00 0.5
+    # and sonar_00 0.8. Run 0: trial 1 A, B; trial 2 C, A. Trial 2's one step, C to A: L1 0.7,
+    # squared 0.29. Nearest in trial 1: C 0.4 (B; squared 0.08), A 0, so the medians 0.2, 0.04.
+    # Run 1 has one trial (no row); run 2 trial 2 has one situation, B, 0.3 from trial 1's A.
+    a, b = dict(base), base | {"ir_00": 0.7}
+    c = base | {"ir_00": 0.5, "sonar_00": 0.8}
+    rows = [{"run": 0, "trial": t, "step": k, **v} for t, k, v in ((1, 0, a), (1, 1, b), (2, 0, c), (2, 1, a))]
+    rows += [{"run": 1, "trial": 1, "step": 0, **c}, {"run": 2, "trial": 1, "step": 0, **a},
+             {"run": 2, "trial": 2, "step": 0, **b}]
+    steps = pd.DataFrame(rows).iloc[::-1]  # any row order
+    out = T.situation_spread(steps)
+    assert out[["run", "trial", "steps"]].values.tolist() == [[0, 2, 2], [2, 2, 1]]
+    np.testing.assert_allclose(out["step_median"].to_numpy(), [0.7, np.nan], atol=1e-12)
+    np.testing.assert_allclose(out["previous_median"].to_numpy(), [0.2, 0.3], atol=1e-12)
+    sq = T.situation_spread(steps, metric="squared")
+    np.testing.assert_allclose(sq[["step_median", "previous_median"]].to_numpy()[0], [0.29, 0.04], atol=1e-12)
+    with pytest.raises(ValueError, match="metric"):
+        T.situation_spread(steps, metric="cosine")
+    with pytest.raises(KeyError, match="situation_spread needs"):
+        T.situation_spread(steps.drop(columns="ir_03"))
 
 
 def test_reflex_consistency_by_hand():

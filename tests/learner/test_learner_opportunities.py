@@ -194,6 +194,27 @@ def test_rather_badly_narrows_and_leaves_an_unassigned_exemplar_then_growth_assi
     assert ctl.decide([0.12, 0.0], 0.0, None, -1.0).module == 1
 
 
+@pytest.mark.parametrize("radius, width, reflexes_act", [
+    (None, 0.4, False),       # k_d: at y, a_u = 1 − 0.1/0.4 = 0.75 < a_m = 1 − 0.2/0.9 = 0.778, the module wins
+    ("module", 0.9, True),    # d_j after the decrease: a_u = 1 − 0.1/0.9 = 0.889 > 0.778, e_u is the closest
+])
+def test_unassigned_exemplar_width_k_d_or_the_judging_modules(radius, width, reflexes_act):
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[1.0], c=[0], pa_deg=[0.0], unassigned_radius=radius)
+    assert ctl.decide([0.3, 0.0], 90.0, None, -9.0).module == 0
+    assert ctl.learn(-2.0, FAR, -1.0).opportunity == "badly"    # δ = −2 + (−1) − (−1) = −2 < k_z
+    assert ctl.d[0] == pytest.approx(0.9)
+    assert ctl.exemplar_module[1] == -1 and ctl.radius[1] == pytest.approx(width)
+    d = ctl.decide([0.2, 0.0], 90.0, "avoid_collision", -1.5)   # 0.1 from e_u, 0.2 from the module's exemplar
+    assert (d.source == "reflex") == reflexes_act
+
+
+def test_unassigned_radius_is_a_positive_number_none_or_module():
+    for bad in (0.0, -0.4, "modules"):
+        with pytest.raises(Exception, match="unassigned_radius"):
+            LearnerConfig(unassigned_radius=bad)
+    assert LearnerConfig(unassigned_radius="module").u_radius == 0.4
+
+
 def test_unassigned_exemplar_joins_an_overlapping_module_with_the_same_prototype():
     ctl = build([[0.0, 0.0], [0.6, 0.0]], [0, 1], [0.0, 0.0], b=[-1.0, -3.0], d=[0.4, 0.4], c=[1, 0],
                 pa_deg=[0.0, 45.0])
