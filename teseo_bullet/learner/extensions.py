@@ -336,15 +336,16 @@ class StuckModules(Part):
 
     field = "stuck_c"
 
-    def __init__(self, stuck_c: int, u_radius: float) -> None:
+    def __init__(self, stuck_c: int, u_radius: float, module_width: bool = False) -> None:
         self.stuck_c = stuck_c
         self.u_radius = u_radius
+        self.module_width = module_width   # unassigned_radius "module": the exemplar takes d_j
 
     def on_penalty(self, ctl: Controller, p: Pending) -> str | None:
         st = ctl.store
         if st.c[p.module] >= self.stuck_c:
             st.c[p.module] = 0
-            st.add_exemplar(p.x, -1, self.u_radius)
+            st.add_exemplar(p.x, -1, float(st.d[p.module]) if self.module_width else self.u_radius)
             return Opportunity.STUCK
         return None
 
@@ -489,7 +490,7 @@ def parts_for(config: LearnerConfig, store: Store) -> list[Part]:
     if config.settle_factor > 0.0 or config.settle_anchor > 0.0 or config.settle_reclaim:
         out.append(SettledRoutes(config, store))
     if config.stuck_c > 0:
-        out.append(StuckModules(config.stuck_c, config.u_radius))
+        out.append(StuckModules(config.stuck_c, config.u_radius, config.unassigned_radius == "module"))
     if config.replay_runs:
         out.append(ReplayRuns())
     if config.split_values > 0.0:

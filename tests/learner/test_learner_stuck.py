@@ -39,3 +39,13 @@ def test_stuck_c_leaves_an_unassigned_exemplar_and_resets_c(stuck_c):
 def test_stuck_c_is_validated(bad):
     with pytest.raises(ConfigError, match="stuck_c"):
         LearnerConfig(stuck_c=bad)
+
+
+@pytest.mark.parametrize("radius, width", [(None, 0.4), ("module", 0.2)])
+def test_stuck_exemplar_takes_the_modules_width_when_asked(radius, width):
+    # three penalties: d 0.4 → 0.3 → 0.2 (the floor k_d / 2) → 0.2, then c reaches 3
+    x = np.array([0.0, 0.0])
+    ctl = build([[0.0, 0.0]], [0], [0.0], b=[-1.0], d=[0.4], c=[0], pa_deg=[0.0], sigma_per_c_deg=0.0,
+                stuck_c=3, unassigned_radius=radius)
+    assert [_penalised_step(ctl, x).opportunity for _ in range(3)][-1] == "stuck"
+    assert ctl.d[0] == pytest.approx(0.2) and ctl.radius[1] == pytest.approx(width)
