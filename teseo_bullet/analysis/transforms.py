@@ -46,6 +46,13 @@ def _require(df: pd.DataFrame, columns: Sequence[str], what: str) -> None:
         raise KeyError(f"{what} needs column(s) {missing}; it has {list(df.columns)}")
 
 
+def _known_metric(what: str, metric: str) -> None:
+    from teseo_bullet.learner.config import METRICS
+
+    if metric not in METRICS:
+        raise ValueError(f"{what}: metric must be one of {', '.join(METRICS)}, got {metric!r}")
+
+
 def _positive_distance(name: str, value: Any) -> None:
     if (isinstance(value, bool) or not isinstance(value, (int, float))
             or not (math.isfinite(value) and value > 0)):
@@ -210,12 +217,10 @@ def situation_spread(steps: pd.DataFrame, *, metric: str = "l1") -> pd.DataFrame
     steps, step_median, previous_median``.
     """
     from teseo_bullet.analysis.maps import SITUATION_COLUMNS
-    from teseo_bullet.learner.config import METRICS
     from teseo_bullet.learner.rules import distances
 
     _require(steps, ["run", "trial", "step", *SITUATION_COLUMNS], "situation_spread")
-    if metric not in METRICS:
-        raise ValueError(f"situation_spread: metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    _known_metric("situation_spread", metric)
     rows = []
     ordered = steps.sort_values(["run", "trial", "step"], kind="stable")
     for run, r in ordered.groupby("run", sort=True):
@@ -246,13 +251,11 @@ def field_cover(steps: pd.DataFrame, *, radius: float = 0.4, metric: str = "l1")
     ``run, situations, centres``.
     """
     from teseo_bullet.analysis.maps import SITUATION_COLUMNS
-    from teseo_bullet.learner.config import METRICS
     from teseo_bullet.learner.rules import distances
 
     _require(steps, ["run", "trial", "step", *SITUATION_COLUMNS], "field_cover")
     _positive_distance("radius", radius)
-    if metric not in METRICS:
-        raise ValueError(f"field_cover: metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    _known_metric("field_cover", metric)
     rows = []
     for run, r in steps.sort_values(["run", "trial", "step"], kind="stable").groupby("run", sort=True):
         X = r[list(SITUATION_COLUMNS)].to_numpy(np.float64)
