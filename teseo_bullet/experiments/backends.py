@@ -108,13 +108,14 @@ def run_local(tree: Any, world_texts: dict, tasks: Sequence[Task], workers: int,
     q = ctx.Queue()
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(q,))
     try:
-        futures = {pool.submit(_pool_execute, tree, world_texts, task): task for task in tasks}
+        futures = {pool.submit(_pool_execute, tree, world_texts, task): (i, task) for i, task in enumerate(tasks)}
         pending = set(futures)
         while pending:
             done, pending = cf.wait(pending, timeout=0.2, return_when=cf.FIRST_COMPLETED)
             _drain(q, on_progress)
-            for f in sorted(done, key=lambda f: futures[f]):
-                on_result(futures[f], f.result())
+            # several may finish within one wait: hand them over in the order they were given
+            for f in sorted(done, key=lambda f: futures[f][0]):
+                on_result(futures[f][1], f.result())
         _drain(q, on_progress)
     except BaseException:
         # Ctrl-C or a failed run: stop the other workers now; completed runs are on disk.
@@ -149,14 +150,14 @@ def run_ray(tree: Any, world_texts: dict, tasks: Sequence[Task], address: str | 
     q = Queue()
     remote = ray.remote(num_cpus=1)(_ray_execute)
     tree_ref = ray.put(tree)
-    refs = {remote.remote(tree_ref, world_texts, task, q): task for task in tasks}
+    refs = {remote.remote(tree_ref, world_texts, task, q): (i, task) for i, task in enumerate(tasks)}
     pending = list(refs)
     try:
         while pending:
             done, pending = ray.wait(pending, num_returns=1, timeout=0.2)
             _drain_ray(q, on_progress)
-            for ref in sorted(done, key=lambda r: refs[r]):
-                on_result(refs[ref], ray.get(ref))
+            for ref in sorted(done, key=lambda r: refs[r][0]):
+                on_result(refs[ref][1], ray.get(ref))
         _drain_ray(q, on_progress)
     except BaseException:
         for ref in pending:

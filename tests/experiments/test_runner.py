@@ -201,6 +201,19 @@ def test_same_seed_same_bytes_and_two_workers(small_dataset, tmp_path):
     assert dataset_files(other)["steps/run-000.parquet"] != dataset_files(small_dataset)["steps/run-000.parquet"]
 
 
+def test_two_workers_whose_runs_finish_within_one_wait_give_the_same_bytes(small_dataset, tmp_path, monkeypatch):
+    # The pool hands results over as cf.wait reports them; make every wait return only once
+    # all tasks are done, so several complete together (which once raised a TypeError).
+    from teseo_bullet.experiments import backends
+
+    real_wait = backends.cf.wait
+    monkeypatch.setattr(backends.cf, "wait", lambda fs, timeout=None, return_when=None:
+                        real_wait(fs, return_when=backends.cf.ALL_COMPLETED))
+    out = tmp_path / "together"
+    assert run_cli("run", *SMALL_ARGS, "--workers", "2", "--out", str(out)) == 0
+    assert dataset_files(out) == dataset_files(small_dataset)
+
+
 def test_ray_backend_same_bytes(small_dataset, tmp_path):
     import ray
 
