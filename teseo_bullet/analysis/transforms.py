@@ -141,6 +141,39 @@ def reflex_share(steps: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()
 
 
+def lent_prototypes(steps: pd.DataFrame) -> pd.DataFrame:
+    """How often §4.2's k_exp rule lent a network step another module's prototype, and what it cost.
+
+    A network step uses the pa of ``prototype_module``; it is *lent* when that is not the
+    winning ``module`` (c_j was divisible by k_exp and a better-valued module was active).
+    Returns one row per (run, trial) with ``network_steps``, ``lent``, ``lent_share`` (NaN
+    without network steps), the mean ``reward`` of the lent and of the own-prototype steps
+    (``lent_reward``, ``own_reward``; NaN where there are none), and how many of each got
+    z = −3, a contact, an emergency or a too-near reading (``lent_worst``, ``own_worst``).
+    Trials without network steps have a row of zeros and NaNs.
+    """
+    from teseo_bullet.task.reinforcement import WORST_REINFORCEMENT
+
+    _require(steps, ["run", "trial", "source", "module", "prototype_module", "reward"], "lent_prototypes")
+    network = steps["source"].astype(str).eq("network").to_numpy()
+    lent = network & (steps["prototype_module"].to_numpy() != steps["module"].to_numpy())
+    own = network & ~lent
+    z = steps["reward"].to_numpy(np.float64)
+    worst = z <= WORST_REINFORCEMENT
+    frame = pd.DataFrame({"run": steps["run"].to_numpy(), "trial": steps["trial"].to_numpy(), "network": network, "lent": lent, "own": own,
+                          "lent_z": np.where(lent, z, 0.0), "own_z": np.where(own, z, 0.0),
+                          "lent_worst": lent & worst, "own_worst": own & worst})
+    g = frame.groupby(["run", "trial"], sort=True).sum()
+    out = pd.DataFrame({"network_steps": g["network"].astype(np.int64), "lent": g["lent"].astype(np.int64)})
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["lent_share"] = np.where(g["network"] > 0, g["lent"] / g["network"].where(g["network"] > 0, 1), math.nan)
+        out["lent_reward"] = np.where(g["lent"] > 0, g["lent_z"] / g["lent"].where(g["lent"] > 0, 1), math.nan)
+        out["own_reward"] = np.where(g["own"] > 0, g["own_z"] / g["own"].where(g["own"] > 0, 1), math.nan)
+    out["lent_worst"] = g["lent_worst"].astype(np.int64)
+    out["own_worst"] = g["own_worst"].astype(np.int64)
+    return out.reset_index()
+
+
 def reflex_consistency(steps: pd.DataFrame, *, radius_m: float = 0.01, reference_trial: int = 1) -> pd.DataFrame:
     """How often the reflexes propose another action at a place they proposed one before.
 

@@ -109,6 +109,7 @@ class StepRecord:
     opportunity: str
     reflex_action_deg: float
     b_estimate: float
+    prototype_module: int
 
     def row(self) -> dict[str, Any]:
         """The row the steps :class:`Recorder` takes."""
@@ -239,7 +240,7 @@ def run_trial(env: Env, learner: Learner, steps: Recorder, run: int, trial: int,
             collision=bool(next_info["collision"]), emergency=bool(next_info["emergency"]),
             bumpers=int(next_info["bumpers"]), min_range=next_info["min_range"],
             terminated=bool(terminated), truncated=truncated, opportunity=lrn.opportunity,
-            reflex_action_deg=reflex_deg, b_estimate=b_est,
+            reflex_action_deg=reflex_deg, b_estimate=b_est, prototype_module=d.prototype_module,
         ).row())
         total += float(z)
         path += math.hypot(float(next_info["x"]) - float(info["x"]), float(next_info["y"]) - float(info["y"]))

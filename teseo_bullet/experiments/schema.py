@@ -11,7 +11,7 @@ import pyarrow as pa
 from teseo_bullet.task.situation import N_GOAL_UNITS as N_GOAL
 from teseo_bullet.task.situation import N_IR, N_SONAR
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 IR_COLUMNS = [f"ir_{k:02d}" for k in range(N_IR)]
 SONAR_COLUMNS = [f"sonar_{k:02d}" for k in range(N_SONAR)]
@@ -59,6 +59,8 @@ STEPS_SCHEMA = pa.schema(
         # added for replaying the learner (schema 2): the rest of decide()'s inputs, bit-exact
         pa.field("reflex_action_deg", pa.float64(), nullable=False),
         pa.field("b_estimate", pa.float64(), nullable=False),
+        # added in schema 3: whose pa the step used (§4.2's k_exp rule can lend another module's)
+        pa.field("prototype_module", pa.int32(), nullable=False),
     ]
 )
 

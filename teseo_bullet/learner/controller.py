@@ -255,9 +255,10 @@ class Controller:
         # §4.2: the winner's active exemplars feed the output unit.
         active_mod, members, a_j = st.members(cl, j)
         if self.keeps_prototype(j):
-            pa_idx = int(st.pa[j])
+            source = j
         else:
-            pa_idx = rules.prototype(int(st.c[j]), j, active_mod, st.b, st.pa, cfg)   # the k_exp rule
+            source = rules.prototype_module(int(st.c[j]), j, active_mod, st.b, cfg)   # the k_exp rule
+        pa_idx = int(st.pa[source])
         pa_deg = wrap_deg(pa_idx * cfg.direction_step_deg)
         mu = rules.output_mean(st.weights[members], a_j)                # eq. 6.1
         sigma = cfg.sigma_of(int(st.c[j]))                               # σ (or σ²) ∝ c_j
@@ -269,7 +270,7 @@ class Controller:
                                      DecisionKind.VETO)
         self._pending = Pending(DecisionKind.NETWORK, j, action, x.copy(), members, a_j, l, mu, sigma)
         return Decision(action_deg=action, prototype_deg=pa_deg, exploration_deg=s, mu=mu, sigma=sigma, l=l,
-                        module=j, source="network", reflex=None, b_value=float(st.b[j]))
+                        module=j, source="network", reflex=None, b_value=float(st.b[j]), prototype_module=source)
 
     def _reflex_step(self, x: np.ndarray, reflex_action_deg: float, reflex: str | None, b_estimate: float,
                      cand: np.ndarray, dist: np.ndarray, winner: int, kind: DecisionKind) -> Decision:
@@ -303,7 +304,7 @@ class Controller:
                                 math.nan, math.nan, math.nan)
         return Decision(action_deg=action, prototype_deg=wrap_deg(pa_idx * cfg.direction_step_deg),
                         exploration_deg=0.0, mu=math.nan, sigma=math.nan, l=math.nan, module=-1,
-                        source="reflex", reflex=reflex, b_value=float(st.b[m]))
+                        source="reflex", reflex=reflex, b_value=float(st.b[m]), prototype_module=-1)
 
     # ------------------------------------------------------------------ learn (§5, §6.1–6.3)
     def learn(self, z: float, x_next: Any, b_estimate_next: float) -> Learning:

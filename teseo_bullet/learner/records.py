@@ -59,6 +59,10 @@ class Decision:
     """Name of the behaviour that acted, when a reflex acted; else None."""
     b_value: float
     """b of the module responsible for this step (after growth when a reflex acted)."""
+    prototype_module: int
+    """The module whose pa this step used: the winner j, or, when §4.2's k_exp rule fires, the
+    best-valued module the situation activates (j itself when it is the best); −1 when a
+    reflex acted."""
 
 
 @dataclass(frozen=True)

@@ -61,18 +61,23 @@ def reach(radius, extra, metric: str):
 
 
 # ---------------------------------------------------------------- §4.2 the output unit
-def prototype(c_j: int, j: int, active_modules: np.ndarray, b: np.ndarray, pa: np.ndarray,
-              config: LearnerConfig) -> int:
-    """§4.2: pa_j unless c_j is divisible by k_exp; then the prototype of the module activated
-    by the situation with the best b_m (j itself when it is among the best, else the lowest
-    id among those tied). ``active_modules`` are the modules of the active exemplars."""
+def prototype_module(c_j: int, j: int, active_modules: np.ndarray, b: np.ndarray, config: LearnerConfig) -> int:
+    """§4.2: the module whose prototype the winner j uses: j unless c_j is divisible by k_exp;
+    then the module activated by the situation with the best b_m (j itself when it is among
+    the best, else the lowest id among those tied). ``active_modules`` are the modules of the
+    active exemplars."""
     if c_j % config.k_exp != 0 or (c_j == 0 and not config.k_exp_at_zero):
-        return int(pa[j])
+        return int(j)
     mods = active_modules[active_modules >= 0]
     b_mods = b[mods]
     tied = mods[b_mods == b_mods.max()]
-    best = j if bool((tied == j).any()) else int(tied.min())
-    return int(pa[best])
+    return int(j) if bool((tied == j).any()) else int(tied.min())
+
+
+def prototype(c_j: int, j: int, active_modules: np.ndarray, b: np.ndarray, pa: np.ndarray,
+              config: LearnerConfig) -> int:
+    """§4.2: the prototype index the winner j uses, pa of :func:`prototype_module`."""
+    return int(pa[prototype_module(c_j, j, active_modules, b, config)])
 
 
 def output_mean(weights: np.ndarray, act: np.ndarray) -> float:

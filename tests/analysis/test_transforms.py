@@ -316,6 +316,23 @@ def test_field_cover_by_hand():
         T.field_cover(steps.drop(columns="goal_7"))
 
 
+def test_lent_prototypes_by_hand():
+    # Run 0 trial 1: a reflex step, two own-prototype network steps (z −0.5, −3), two lent
+    # ones (z −1, −3). Run 0 trial 2: one reflex step only. Run 1 trial 1: one lent step, z −0.25.
+    rows = [(0, 1, "reflex", -1, -1, -0.2), (0, 1, "network", 4, 4, -0.5), (0, 1, "network", 4, 4, -3.0),
+            (0, 1, "network", 5, 2, -1.0), (0, 1, "network", 6, 4, -3.0), (0, 2, "reflex", -1, -1, -0.1),
+            (1, 1, "network", 0, 3, -0.25)]
+    steps = pd.DataFrame(rows, columns=["run", "trial", "source", "module", "prototype_module", "reward"]).iloc[::-1]
+    out = T.lent_prototypes(steps)
+    assert out[["run", "trial", "network_steps", "lent", "lent_worst", "own_worst"]].values.tolist() == [
+        [0, 1, 4, 2, 1, 1], [0, 2, 0, 0, 0, 0], [1, 1, 1, 1, 0, 0]]
+    np.testing.assert_allclose(out["lent_share"], [0.5, np.nan, 1.0])
+    np.testing.assert_allclose(out["lent_reward"], [-2.0, np.nan, -0.25])
+    np.testing.assert_allclose(out["own_reward"], [-1.75, np.nan, np.nan])
+    with pytest.raises(KeyError, match="lent_prototypes needs"):
+        T.lent_prototypes(steps.drop(columns="prototype_module"))
+
+
 def test_situation_spread_by_hand():
     from teseo_bullet.analysis.maps import SITUATION_COLUMNS
 

@@ -47,6 +47,9 @@ def test_the_k_exp_prototype_rule():
     assert rules.prototype(0, 0, active, b, pa, CFG) == 4       # 0 is divisible by 3 (the text)
     assert rules.prototype(0, 0, active, b, pa, LearnerConfig(k_exp_at_zero=False)) == 0
     assert rules.prototype(3, 2, active, b, pa, CFG) == 8       # the winner among the best keeps its own
+    # the module lending the prototype, for the same cases
+    assert [rules.prototype_module(c, j, active, b, CFG) for c, j in ((1, 0), (3, 0), (0, 0), (3, 2))] == [0, 1, 1, 2]
+    assert rules.prototype_module(0, 0, active, b, LearnerConfig(k_exp_at_zero=False)) == 0
 
 
 def test_the_output_unit_eqs_6_1_to_6_3():

@@ -53,6 +53,7 @@ def test_a_settled_module_keeps_prototype_width_exemplars_and_c_and_only_b_learn
     x = np.array([0.1, 0.0])
     d = ctl.decide(x, 0.0, None, -1.0)
     assert d.module == 0 and d.prototype_deg == (0.0 if settled else 90.0)
+    assert d.prototype_module == (0 if settled else 1)                  # whose pa was used
     before = ctl.centres.copy()
     lr = ctl.learn(-0.2, FAR, -1.0)       # δ = −0.2 + (−1) − (−2) = 0.8 > 0: a reward
     assert lr.td_error == pytest.approx(0.8) and lr.opportunity == "within"
