@@ -56,7 +56,7 @@ def run_task(task: Task) -> list[dict[str, Any]]:
     result = compute_run(task.tree, task.run, task.texts)
     rows = pq.read_table(io.BytesIO(result.trials)).to_pylist()
     keep = ("run", "trial", "steps", "reached", "total_reinforcement", "collisions", "emergencies",
-            "n_exemplars", "n_modules", "reflex_share", "world")
+            "n_exemplars", "n_modules", "reflex_share", "lent_share", "world")
     return [{"label": task.label, **{k: row[k] for k in keep}} for row in rows]
 
 
@@ -131,6 +131,8 @@ def office_figures(rows: list[dict[str, Any]], shortest: float) -> dict[str, Any
         "falls": bool(mid <= 0.85 * curve[1]) if math.isfinite(mid) else False,
         "levels": bool(abs(end - mid) <= 0.10 * mid) if math.isfinite(end) and math.isfinite(mid) else False,
         "curve": [float(v) for v in curve],
+        # a diagnostic, not a target: how often §4.2's k_exp rule lent another module's pa
+        "lent_after_5": float(df.loc[df["trial"] > 5, "lent_share"].mean()),
     }
 
 
@@ -291,6 +293,8 @@ def main(args: argparse.Namespace) -> int:
             print(f"  {target:46s} {wanted:>16s}{cells}")
         for s in seeds:
             print(f"  seed {s} steps by trial: " + " ".join(f"{v:.0f}" for v in figures[s]["curve"]))
+        print("  network steps on a lent prototype, trials 6–15 (mean of the trials' lent_share): "
+              + " / ".join(f"{figures[s]['lent_after_5']:.3f}" for s in seeds))
         held = sum(c[3] for s in seeds for c in checks_by_seed[s])
         print(f"  targets held: {held}/{sum(len(c) for c in checks_by_seed.values())}")
     if generated:

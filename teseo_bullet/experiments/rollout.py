@@ -214,7 +214,7 @@ def run_trial(env: Env, learner: Learner, steps: Recorder, run: int, trial: int,
     start = (float(info["x"]), float(info["y"]))
     total = 0.0
     path = 0.0
-    collisions = emergencies = reflex_steps = 0
+    collisions = emergencies = reflex_steps = network_steps = lent_steps = 0
     min_clearance = math.inf
     terminated = truncated = False
     n = 0
@@ -247,6 +247,8 @@ def run_trial(env: Env, learner: Learner, steps: Recorder, run: int, trial: int,
         collisions += bool(next_info["collision"])
         emergencies += bool(next_info["emergency"])
         reflex_steps += d.source == "reflex"
+        network_steps += d.source == "network"
+        lent_steps += d.source == "network" and d.prototype_module != d.module
         min_clearance = min(min_clearance, float(next_info["min_range"]))
         obs, info = next_obs, next_info
         n = step + 1
@@ -262,4 +264,5 @@ def run_trial(env: Env, learner: Learner, steps: Recorder, run: int, trial: int,
         "sim_seconds": float(info["t"]),
         # what the last learn() got as the next situation and b̂ (no step row holds them)
         "final_b_estimate": float(info["b_estimate"]), "final_situation": obs,
+        "lent_share": lent_steps / network_steps if network_steps else math.nan,
     }

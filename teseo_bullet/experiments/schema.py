@@ -87,6 +87,8 @@ TRIALS_SCHEMA = pa.schema(
         # trial's last step, which no step row holds (the next trial starts from a reset)
         pa.field("final_b_estimate", pa.float64(), nullable=False),
         *_floats(FINAL_SITUATION_COLUMNS),
+        # added in schema 3: the share of the network steps whose pa another module lent
+        pa.field("lent_share", _f32, nullable=False),
     ]
 )
 

@@ -44,7 +44,9 @@ def _table(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
     for field in schema:
         if field.name not in df.columns:
             df[field.name] = _default(field)
-    return pa.Table.from_pandas(df[[f.name for f in schema]], schema=schema, preserve_index=False)
+    # floats keep NaN as NaN, as the runner's recorder does (pandas would make it null)
+    return pa.table([pa.array(df[f.name].to_numpy(), type=f.type, from_pandas=not pa.types.is_floating(f.type))
+                     for f in schema], schema=schema)
 
 
 def synthetic_controller(probe_x: np.ndarray, trial: int, rng: np.random.Generator) -> Any:
@@ -153,6 +155,7 @@ def write_synthetic_dataset(
                         "min_range": min_range[k], "terminated": k == n_steps - 1, "truncated": False,
                         "opportunity": "unexperienced" if reflex[k] else "within",
                     }
+                    row["prototype_module"] = row["module"]  # nothing lent: lent_share 0 in the trials
                     row.update({c: v for c, v in zip(SITUATION_COLUMNS, rng.uniform(size=40), strict=True)})
                     step_rows.append(row)
                 trial_rows.append(
@@ -166,6 +169,7 @@ def write_synthetic_dataset(
                         "path_length": float(np.hypot(np.diff(xs), np.diff(ys)).sum()),
                         "min_clearance": float(min_range.min()), "reflex_share": float(reflex.mean()),
                         "n_exemplars": int(n_ex[-1]), "n_modules": int((n_ex[-1] + 1) // 2), "sim_seconds": 1.2 * n_steps,
+                        "lent_share": 0.0 if (~reflex).any() else math.nan,  # prototype_module = module
                     }
                 )
                 if snapshots:

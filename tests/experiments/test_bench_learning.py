@@ -22,7 +22,7 @@ def rows(steps_by_run: list[list[int]], *, collisions: dict[tuple[int, int], int
             out.append({"label": "seed 0", "run": run, "trial": trial, "steps": n, "reached": reached,
                         "total_reinforcement": total, "collisions": (collisions or {}).get((run, trial), 0),
                         "emergencies": 0, "n_exemplars": exemplars, "n_modules": modules, "reflex_share": 0.5,
-                        "world": "office"})
+                        "lent_share": 0.1 * (trial % 3), "world": "office"})
     return out
 
 
@@ -38,6 +38,8 @@ def test_a_run_that_learns_holds_every_target():
     assert f["steps_late"] == pytest.approx((44 + 43 * 5) / 6 + 0.5)  # trials 10–15 of both runs
     assert f["improved"] == 2 and f["clean_after_5"] == 2
     assert f["falls"] and f["levels"]
+    # trials 6–15 have trial % 3 = 0, 1, 2, 0, 1, 2, 0, 1, 2, 0: lent shares mean 0.09
+    assert f["lent_after_5"] == pytest.approx(0.09)
     held = office_checks(f)
     assert all(ok for _, _, _, ok in held), held
 

@@ -94,6 +94,11 @@ def test_dataset_contents_are_consistent(small_dataset):
     assert (steps.loc[reflex, "module"] == -1).all() and steps.loc[reflex, "reflex"].notna().all()
     assert (steps.loc[~reflex, "module"] >= 0).all() and steps.loc[~reflex, "reflex"].isna().all()
     np.testing.assert_allclose(trials["reflex_share"], reflex.groupby([steps["run"], steps["trial"]]).mean().to_numpy(), atol=1e-6)
+    # lent_share: of the network rows, those whose pa another module lent (NaN: no network row)
+    lent = (~reflex & (steps["prototype_module"] != steps["module"])).groupby([steps["run"], steps["trial"]]).sum()
+    network = (~reflex).groupby([steps["run"], steps["trial"]]).sum()
+    np.testing.assert_allclose(trials["lent_share"], (lent / network.where(network > 0)).to_numpy(), atol=1e-6)
+    assert (steps.loc[reflex, "prototype_module"] == -1).all() and (steps.loc[~reflex, "prototype_module"] >= 0).all()
     # the situation is in [0, 1] and the first decision of a trial is at t = 0, from the start
     x = steps[SITUATION_COLUMNS].to_numpy()
     assert x.min() >= 0 and x.max() <= 1
