@@ -160,7 +160,8 @@ def lent_prototypes(steps: pd.DataFrame) -> pd.DataFrame:
     own = network & ~lent
     z = steps["reward"].to_numpy(np.float64)
     worst = z <= WORST_REINFORCEMENT
-    frame = pd.DataFrame({"run": steps["run"].to_numpy(), "trial": steps["trial"].to_numpy(), "network": network, "lent": lent, "own": own,
+    frame = pd.DataFrame({"run": steps["run"].to_numpy(), "trial": steps["trial"].to_numpy(),
+                          "network": network, "lent": lent, "own": own,
                           "lent_z": np.where(lent, z, 0.0), "own_z": np.where(own, z, 0.0),
                           "lent_worst": lent & worst, "own_worst": own & worst})
     g = frame.groupby(["run", "trial"], sort=True).sum()
