@@ -111,6 +111,12 @@ class MotionConfig:
     check_substeps: int = 12  # substeps between emergency checks: 12/128 s = 10.7 Hz >= 10 Hz (ours, SPEC §3)
     safety_distance: float = 0.15  # m from the robot's surface (ours, SPEC §3)
     front_half_angle_deg: float = 45.0  # a sensor within this of the travel direction faces it (ours)
+    # Sensors beyond front_half_angle_deg and within this of the travel direction also guard a
+    # move, but only through hit points inside the path the disc sweeps (nearer the travel line
+    # than the robot's radius plus side_margin, and ahead): the corner a side would graze (ours;
+    # 0 = off).
+    side_half_angle_deg: float = 0.0
+    side_margin: float = 0.0  # m (ours)
     # A pressed bumper arc stops a move only if its centre is less than this off the travel
     # direction; a contact behind or beside never stops a move away from it (ours; 180 = every arc).
     bumper_stop_half_angle_deg: float = 90.0
@@ -140,6 +146,8 @@ class MotionConfig:
                               f"({self.check_substeps} substeps at {self.physics_rate_hz:g} Hz)")
         _check(n, "safety_distance", self.safety_distance, 0.0, lo_open=True)
         _check(n, "front_half_angle_deg", self.front_half_angle_deg, 0.0, 180.0)
+        _check(n, "side_half_angle_deg", self.side_half_angle_deg, 0.0, 180.0)
+        _check(n, "side_margin", self.side_margin, 0.0)
         _check(n, "bumper_stop_half_angle_deg", self.bumper_stop_half_angle_deg, 0.0, 180.0, lo_open=True)
         if self.approach_tolerance is not None:
             _check(n, "approach_tolerance", self.approach_tolerance, 0.0, self.safety_distance)

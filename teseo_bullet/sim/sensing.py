@@ -198,8 +198,14 @@ class GuardRays:
     than the general numpy path.
     """
 
-    def __init__(self, plan: RayPlan, turret: float, sonar_from: int, cfg: SensingConfig, stop_arcs: int) -> None:
+    def __init__(self, plan: RayPlan, turret: float, sonar_from: int, cfg: SensingConfig, stop_arcs: int,
+                 swept: tuple[np.ndarray, tuple[float, float], float] | None = None) -> None:
         self.stop_arcs = stop_arcs  # bumper arcs facing the travel direction (see arcs_facing)
+        # (per ray: a side ray?, the travel direction's unit vector, the swept path's half width):
+        # a side ray reads only hit points inside the path the disc sweeps (MotionConfig.side_*)
+        self.side = swept[0].tolist() if swept is not None else [False] * plan.n_rays
+        self.travel = swept[1] if swept is not None else (1.0, 0.0)
+        self.half_width = swept[2] if swept is not None else 0.0
         starts, ends, unit = plan.segments(0.0, 0.0, turret)
         self.starts = [tuple(p) for p in starts.tolist()]
         self.ends = [tuple(p) for p in ends.tolist()]
@@ -223,10 +229,16 @@ class GuardRays:
                                  [(x + a, y + b, z) for a, b, z in self.ends],
                                  collisionFilterMask=RAY_GROUP)
         out = []
-        for r, begin, length, sonar, (ux, uy) in zip(results, self.begin, self.length, self.is_sonar, self.unit, strict=True):
+        tx, ty = self.travel
+        for r, begin, length, sonar, (ux, uy), side, (sx, sy, _) in zip(
+                results, self.begin, self.length, self.is_sonar, self.unit, self.side, self.starts, strict=True):
             d = float("inf") if r[0] < 0 else begin + r[2] * length
             if sonar and (d < self.sonar_min or -(ux * r[4][0] + uy * r[4][1]) < self.cos_max):
                 d = float("inf")  # a sonar neither reads under its minimum range nor hears a specular loss
+            if side and d < float("inf"):
+                px, py = sx + ux * (d - begin), sy + uy * (d - begin)   # the hit, from the robot's centre
+                if not (abs(tx * py - ty * px) < self.half_width and tx * px + ty * py > 0.0):
+                    d = float("inf")  # beside the swept path: the move passes it
             out.append(d)
         return out
 

@@ -379,17 +379,25 @@ class Simulation:
                 return True, bumpers
         return False, bumpers
 
-    def _facing(self, direction: float, turret: float) -> np.ndarray:
-        """Boolean mask over the guard plan's sensors that face ``direction`` (world, rad)."""
+    def _facing(self, direction: float, turret: float, half_angle: float) -> np.ndarray:
+        """Boolean mask over the guard plan's sensors within ``half_angle`` (rad) of ``direction`` (world, rad)."""
         rel = (turret + self._guard_yaw - direction + math.pi) % (2.0 * math.pi) - math.pi
-        return np.abs(rel) <= self.config.motion.front_half_angle + 1e-9
+        return np.abs(rel) <= half_angle + 1e-9
 
     def _guard(self, direction: float, turret: float) -> sensing.GuardRays:
         """The emergency routine's rays and bumper arcs for travel along ``direction`` (world, rad)."""
-        stop_arcs = sensing.arcs_facing(direction, self.config.sensing.bumper_arcs,
-                                        self.config.motion.bumper_stop_half_angle)
-        return sensing.GuardRays(self._guard_plan.select(self._facing(direction, turret)), turret, self._n_ir,
-                                 self.config.sensing, stop_arcs)
+        m = self.config.motion
+        stop_arcs = sensing.arcs_facing(direction, self.config.sensing.bumper_arcs, m.bumper_stop_half_angle)
+        front = self._facing(direction, turret, m.front_half_angle)
+        side = self._facing(direction, turret, math.radians(m.side_half_angle_deg)) & ~front
+        plan = self._guard_plan
+        swept = None
+        if side.any():
+            keep = (front | side)[plan.sensor]
+            swept = (side[plan.sensor][keep], (math.cos(direction), math.sin(direction)),
+                     self.robot.geometry.base_radius + m.side_margin)
+        return sensing.GuardRays(plan.select(front | side), turret, self._n_ir, self.config.sensing, stop_arcs,
+                                 swept)
 
     def _baseline(self, guard: sensing.GuardRays) -> list[float] | None:
         """The facing rays' readings where a move begins, which the approach rule compares with."""

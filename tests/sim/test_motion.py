@@ -187,6 +187,10 @@ def test_config_validation() -> None:
         SimConfig.from_dict({"robot": {"cruise_speed": 0.6}})
     with pytest.raises(ConfigError, match="unknown key 'sonar_ray'"):
         SimConfig.from_dict({"sensing": {"sonar_ray": 3}})
+    with pytest.raises(ConfigError, match="side_half_angle_deg"):
+        MotionConfig(side_half_angle_deg=200.0)
+    with pytest.raises(ConfigError, match="side_margin"):
+        MotionConfig(side_margin=-0.01)
     cfg = SimConfig()
     assert SimConfig.from_dict(cfg.to_dict()) == cfg
 
@@ -325,3 +329,43 @@ def test_approaching_from_afar_the_robot_stops_near_the_safety_distance(sim) -> 
     out = sim.move(0.0, 0.0, 0.25)
     assert out.emergency and not out.collision
     assert 0.15 <= sim.true_pose().x - R <= 0.15 + 0.02 + 0.01
+
+
+
+def box_room():
+    """A room with one 0.6 m box: its south-west corner at (2.7, 1.7)."""
+    box = Obstacle("box", "furniture", "box", (3.0, 2.0), (0.6, 0.6), 1.0, 0.0)
+    return room(6.0, 4.0, (box,), start=(1.0, 1.0, 0.0))
+
+
+SIDE_GUARD = SimConfig(motion=MotionConfig(side_half_angle_deg=90.0, side_margin=0.0))
+
+
+def _east(world, config: SimConfig, y: float):
+    with Simulation(world, config) as s:
+        s.reset(Pose(2.5, y, 0.0), 0.0)
+        out = s.move(0.0, 0.0, 0.25)
+        return out, s.penetration()[0]
+
+
+def test_the_side_guard_stops_a_graze_that_the_front_sensors_miss() -> None:
+    # Heading east, the disc overlaps the box's south face by 1 cm: no ray within 45 deg of the
+    # travel direction reads the corner under 0.15 m before the side of the bumper ring hits it.
+    # With the side guard, a side ray's hit on the corner lies 0.22 m from the travel line,
+    # inside the 0.23 m the disc sweeps: the move stops before touching.
+    out, _ = _east(box_room(), SimConfig(), 1.7 - R + 0.01)
+    assert out.collision and out.emergency
+    out, clear = _east(box_room(), SIDE_GUARD, 1.7 - R + 0.01)
+    assert out.emergency and not out.collision and clear > 0.0
+    # 1 cm clear of the face, the corner lies outside the swept path: the move goes on
+    out, _ = _east(box_room(), SIDE_GUARD, 1.7 - R - 0.01)
+    assert not out.emergency and not out.collision and out.distance == pytest.approx(0.25, abs=0.003)
+
+
+@pytest.mark.parametrize("travel_deg", [90.0, -90.0])
+def test_the_side_guard_lets_a_move_along_a_near_wall_pass(travel_deg: float) -> None:
+    heading = math.radians(travel_deg)
+    with Simulation(clutter_room(), SIDE_GUARD) as s:
+        s.reset(Pose(R + GAP, 2.0, heading), heading)   # 3 cm from the west wall, as above
+        out = s.move(0.0, 0.0, 0.25)
+        assert not out.emergency and not out.collision and out.distance == pytest.approx(0.25, abs=0.003)

@@ -220,3 +220,24 @@ def test_ray_plan_geometry(x: float, y: float, turret: float) -> None:
     a = turret + np.arange(16) * math.pi / 8
     assert np.allclose(centre, np.column_stack([np.cos(a), np.sin(a)]), atol=1e-9)
     assert np.all(starts[:, 2] == _GEOMETRY.sonar.z)
+
+
+def test_a_side_guard_ray_reads_only_hits_inside_the_swept_path() -> None:
+    # Travel along +x; a front ray on the axis and a side ray at 60 deg from the surface point
+    # (0.23 cos 60, 0.23 sin 60). The side ray's hit at distance d lies 0.199 + 0.866 d from the
+    # travel line: inside the 0.23 m swept path only for d < 0.0358 m.
+    a = math.radians(60.0)
+    origins = np.array([[0.23, 0.0], [0.23 * math.cos(a), 0.23 * math.sin(a)]])
+    plan = sensing.RayPlan(sensor=np.array([0, 1]), origin_xy=origins,
+                           direction=np.array([0.0, a]), start=np.zeros(2), length=np.full(2, 0.2),
+                           z=np.full(2, 0.3), n_sensors=2)
+    guard = sensing.GuardRays(plan, 0.0, 2, SensingConfig(), 0, (np.array([False, True]), (1.0, 0.0), 0.23))
+
+    def batch(hits):
+        return lambda starts, ends, collisionFilterMask: [(1, -1, d / 0.2, (0, 0, 0), (-1.0, 0.0, 0.0)) for d in hits]
+
+    assert guard.readings(batch([0.1, 0.03]), 0.0, 0.0) == pytest.approx([0.1, 0.03])
+    assert guard.readings(batch([0.1, 0.04]), 0.0, 0.0) == [pytest.approx(0.1), math.inf]
+    # without the swept path (the default), the side ray reads whatever it hits
+    plain = sensing.GuardRays(plan, 0.0, 2, SensingConfig(), 0)
+    assert plain.readings(batch([0.1, 0.04]), 0.0, 0.0) == pytest.approx([0.1, 0.04])
