@@ -166,10 +166,12 @@ def lent_prototypes(steps: pd.DataFrame) -> pd.DataFrame:
                           "lent_worst": lent & worst, "own_worst": own & worst})
     g = frame.groupby(["run", "trial"], sort=True).sum()
     out = pd.DataFrame({"network_steps": g["network"].astype(np.int64), "lent": g["lent"].astype(np.int64)})
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out["lent_share"] = np.where(g["network"] > 0, g["lent"] / g["network"].where(g["network"] > 0, 1), math.nan)
-        out["lent_reward"] = np.where(g["lent"] > 0, g["lent_z"] / g["lent"].where(g["lent"] > 0, 1), math.nan)
-        out["own_reward"] = np.where(g["own"] > 0, g["own_z"] / g["own"].where(g["own"] > 0, 1), math.nan)
+    def per(total: pd.Series, count: pd.Series) -> pd.Series:   # NaN where nothing was counted
+        return total / count.where(count > 0)
+
+    out["lent_share"] = per(g["lent"], g["network"])
+    out["lent_reward"] = per(g["lent_z"], g["lent"])
+    out["own_reward"] = per(g["own_z"], g["own"])
     out["lent_worst"] = g["lent_worst"].astype(np.int64)
     out["own_worst"] = g["own_worst"].astype(np.int64)
     return out.reset_index()

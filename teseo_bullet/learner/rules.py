@@ -74,12 +74,6 @@ def prototype_module(c_j: int, j: int, active_modules: np.ndarray, b: np.ndarray
     return int(j) if bool((tied == j).any()) else int(tied.min())
 
 
-def prototype(c_j: int, j: int, active_modules: np.ndarray, b: np.ndarray, pa: np.ndarray,
-              config: LearnerConfig) -> int:
-    """§4.2: the prototype index the winner j uses, pa of :func:`prototype_module`."""
-    return int(pa[prototype_module(c_j, j, active_modules, b, config)])
-
-
 def output_mean(weights: np.ndarray, act: np.ndarray) -> float:
     """Eq. 6.1: μ = Σ_k w_jk a_jk over the winning module's active exemplars."""
     return float(weights @ act)

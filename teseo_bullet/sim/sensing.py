@@ -201,16 +201,20 @@ class GuardRays:
     def __init__(self, plan: RayPlan, turret: float, sonar_from: int, cfg: SensingConfig, stop_arcs: int,
                  swept: tuple[np.ndarray, tuple[float, float], float] | None = None) -> None:
         self.stop_arcs = stop_arcs  # bumper arcs facing the travel direction (see arcs_facing)
-        # (per ray: a side ray?, the travel direction's unit vector, the swept path's half width):
-        # a side ray reads only hit points inside the path the disc sweeps (MotionConfig.side_*)
-        self.side = swept[0].tolist() if swept is not None else [False] * plan.n_rays
-        self.travel = swept[1] if swept is not None else (1.0, 0.0)
-        self.half_width = swept[2] if swept is not None else 0.0
         starts, ends, unit = plan.segments(0.0, 0.0, turret)
         self.starts = [tuple(p) for p in starts.tolist()]
         self.ends = [tuple(p) for p in ends.tolist()]
         self.unit = [tuple(u) for u in unit.tolist()]
         self.begin = plan.start.tolist()
+        # swept = (per ray: a side ray?, the travel direction's unit vector, the swept path's half
+        # width): a side ray reads only hit points inside the path the disc sweeps
+        # (MotionConfig.side_*). Kept as (index, start x, y, unit x, y, begin) of the side rays
+        # only, so a plan without them costs the checks nothing.
+        self.side_rays: list[tuple[int, float, float, float, float, float]] = []
+        if swept is not None:
+            is_side, self.travel, self.half_width = swept
+            self.side_rays = [(i, *self.starts[i][:2], *self.unit[i], self.begin[i])
+                              for i in np.flatnonzero(is_side).tolist()]
         self.length = plan.length.tolist()
         self.is_sonar = (plan.sensor >= sonar_from).tolist()
         self.cos_max = float(np.cos(cfg.specular_max_incidence)) - 1e-12
@@ -229,17 +233,18 @@ class GuardRays:
                                  [(x + a, y + b, z) for a, b, z in self.ends],
                                  collisionFilterMask=RAY_GROUP)
         out = []
-        tx, ty = self.travel
-        for r, begin, length, sonar, (ux, uy), side, (sx, sy, _) in zip(
-                results, self.begin, self.length, self.is_sonar, self.unit, self.side, self.starts, strict=True):
+        for r, begin, length, sonar, (ux, uy) in zip(results, self.begin, self.length, self.is_sonar, self.unit, strict=True):
             d = float("inf") if r[0] < 0 else begin + r[2] * length
             if sonar and (d < self.sonar_min or -(ux * r[4][0] + uy * r[4][1]) < self.cos_max):
                 d = float("inf")  # a sonar neither reads under its minimum range nor hears a specular loss
-            if side and d < float("inf"):
-                px, py = sx + ux * (d - begin), sy + uy * (d - begin)   # the hit, from the robot's centre
-                if not (abs(tx * py - ty * px) < self.half_width and tx * px + ty * py > 0.0):
-                    d = float("inf")  # beside the swept path: the move passes it
             out.append(d)
+        for i, sx, sy, ux, uy, begin in self.side_rays:
+            d = out[i]
+            if d < float("inf"):
+                px, py = sx + ux * (d - begin), sy + uy * (d - begin)   # the hit, from the robot's centre
+                tx, ty = self.travel
+                if not (abs(tx * py - ty * px) < self.half_width and tx * px + ty * py > 0.0):
+                    out[i] = float("inf")  # beside the swept path: the move passes it
         return out
 
     def nearest(self, ray_test_batch: RayTestBatch, x: float, y: float) -> float:

@@ -42,11 +42,15 @@ def test_reach_is_the_sum_of_widths_or_of_their_roots():
 def test_the_k_exp_prototype_rule():
     b, pa = np.array([-2.0, -1.0, -1.0]), np.array([0, 4, 8])
     active = np.array([0, 1, 2, -1])
-    assert rules.prototype(1, 0, active, b, pa, CFG) == 0       # 1 is not divisible by 3: pa_j
-    assert rules.prototype(3, 0, active, b, pa, CFG) == 4       # best b: modules 1 and 2 tie, lowest id
-    assert rules.prototype(0, 0, active, b, pa, CFG) == 4       # 0 is divisible by 3 (the text)
-    assert rules.prototype(0, 0, active, b, pa, LearnerConfig(k_exp_at_zero=False)) == 0
-    assert rules.prototype(3, 2, active, b, pa, CFG) == 8       # the winner among the best keeps its own
+
+    def prototype(c_j, j, config=CFG):   # the pa index the winner uses: that of the lending module
+        return pa[rules.prototype_module(c_j, j, active, b, config)]
+
+    assert prototype(1, 0) == 0       # 1 is not divisible by 3: pa_j
+    assert prototype(3, 0) == 4       # best b: modules 1 and 2 tie, lowest id
+    assert prototype(0, 0) == 4       # 0 is divisible by 3 (the text)
+    assert prototype(0, 0, LearnerConfig(k_exp_at_zero=False)) == 0
+    assert prototype(3, 2) == 8       # the winner among the best keeps its own
     # the module lending the prototype, for the same cases
     assert [rules.prototype_module(c, j, active, b, CFG) for c, j in ((1, 0), (3, 0), (0, 0), (3, 2))] == [0, 1, 1, 2]
     assert rules.prototype_module(0, 0, active, b, LearnerConfig(k_exp_at_zero=False)) == 0
