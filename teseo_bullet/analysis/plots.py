@@ -279,7 +279,8 @@ def plot_learning_by_world(trials: pd.DataFrame, shortest: Mapping[str, float], 
     ``trials`` has ``label``, ``run``, ``trial``, ``steps`` and ``reached`` (the rows of
     ``bench learning --csv``); ``shortest`` maps each label to its shortest path in steps. The
     dashed line is ``target`` × the shortest path; a cross marks a trial that missed the goal;
-    ``reflexes`` (label → steps), if given, draws the reflexes' own trial as a dotted line.
+    ``reflexes`` (label → steps), if given, draws the reflexes' own steps as a dotted line
+    (``bench learning`` gives their median over its noise seeds).
     """
     labels = list(dict.fromkeys(trials["label"]))
     missing = [lab for lab in labels if lab not in shortest]

@@ -69,19 +69,61 @@ def shortest_steps(world_name: str, step_m: float) -> float:
     return shortest_path(world, world.start, world.goal).length / step_m
 
 
-def reflex_trial(job: tuple[str, Any, int]) -> tuple[int, bool]:
-    """(steps, reached) of the reflexes alone from ``world``'s start (noise seed 0), with the
-    learner's env config: what trial 1 would be if the network never acted."""
+def reflex_trial(job: tuple[str, Any, int, int]) -> tuple[int, bool]:
+    """(steps, reached) of the reflexes alone from ``world``'s start with one noise seed, with
+    the learner's env config: what trial 1 would be if the network never acted."""
     from teseo_bullet.envs.cli import run_trial
     from teseo_bullet.envs.office import OfficeEnv
 
-    world, env_config, max_steps = job
+    world, env_config, max_steps, noise_seed = job
     env = OfficeEnv(world=world, config=env_config)
     try:
-        rec = run_trial(env, seed=0, max_steps=max_steps, random_start=False)
+        rec = run_trial(env, seed=noise_seed, max_steps=max_steps, random_start=False)
     finally:
         env.close()
     return int(rec["steps"]), bool(rec["reached"])
+
+
+@dataclass(frozen=True)
+class ReflexRoutes:
+    """The reflexes' own trials from one world's start, one per noise seed (0, 1, …).
+
+    ``median`` is the lower median of the steps (a trial not reached counts as its steps, the
+    limit), so it is one of the trials; ``varies``: the longest is at least
+    ``envs.bench.SPREAD_FACTOR`` (1.5) × the shortest, a route the noise alone changes.
+    """
+
+    steps: tuple[int, ...]
+    reached: tuple[bool, ...]
+
+    @property
+    def median(self) -> int:
+        return sorted(self.steps)[(len(self.steps) - 1) // 2]
+
+    @property
+    def varies(self) -> bool:
+        from teseo_bullet.envs.bench import SPREAD_FACTOR
+
+        return max(self.steps) >= SPREAD_FACTOR * min(self.steps)
+
+    def spread(self) -> str:
+        """"min–max", with "*" when some trial did not reach the goal."""
+        text = f"{min(self.steps)}–{max(self.steps)}"
+        return text + ("" if all(self.reached) else "*")
+
+
+def reflex_routes(worlds: list[str], env_config: Any, max_steps: int, noise_seeds: int, workers: int
+                  ) -> dict[str, ReflexRoutes]:
+    """Each world's :class:`ReflexRoutes` over noise seeds 0 … ``noise_seeds`` − 1."""
+    from teseo_bullet.bench import ordered_map
+
+    jobs = [(w, env_config, max_steps, k) for w in worlds for k in range(noise_seeds)]
+    results = ordered_map(reflex_trial, jobs, workers, desc="reflex trials", unit="trial", progress=False)
+    out = {}
+    for i, w in enumerate(worlds):
+        mine = results[i * noise_seeds:(i + 1) * noise_seeds]
+        out[w] = ReflexRoutes(tuple(r[0] for r in mine), tuple(r[1] for r in mine))
+    return out
 
 
 def run_tasks(tasks: list[Task], workers: int, progress: bool = True) -> list[dict[str, Any]]:
@@ -197,6 +239,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the first generated office's seed (default: 1000)")
     parser.add_argument("--world-runs", type=int, default=5, metavar="R",
                         help="runs per generated office, with the first seed of --seeds (or 0) (default: 5)")
+    parser.add_argument("--reflex-seeds", type=int, default=8, metavar="K",
+                        help="the reflexes' own trial from each world's start with noise seeds 0..K-1; "
+                             "printed as their lower median and range (default: 8)")
     parser.add_argument("--workers", type=int, default=2, metavar="N", help="worker processes (default: 2)")
     parser.add_argument("--csv", default=None, metavar="FILE", help="also write one row per trial to this CSV file")
     parser.add_argument("--plot", default=None, metavar="FILE",
@@ -233,7 +278,7 @@ def main(args: argparse.Namespace) -> int:
 
     seeds = _seeds(args.seeds)
     for name, lo, hi in (("runs", 1, 999), ("trials", 1, 99), ("generated", 0, 10_000), ("world-runs", 1, 999),
-                         ("workers", 1, 64), ("first", 0, 2**31 - 1)):
+                         ("workers", 1, 64), ("first", 0, 2**31 - 1), ("reflex-seeds", 1, 100)):
         checks.integer(f"--{name}", getattr(args, name.replace("-", "_")), lo, hi)
     csv = checks.new_file("--csv", args.csv, (".csv",)) if args.csv else None
     plot = checks.new_file("--plot", args.plot, PLOT_SUFFIXES) if args.plot else None
@@ -259,13 +304,8 @@ def main(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     rows = run_tasks(tasks, args.workers)
-    from teseo_bullet.bench import ordered_map
-
     reflex_worlds = ([args.world] if seeds else []) + generated
-    max_steps = tasks[0].tree.experiment.max_steps
-    reflexes = dict(zip(reflex_worlds, ordered_map(reflex_trial, [(w, env, max_steps) for w in reflex_worlds],
-                                                   args.workers, desc="reflex trials", unit="trial",
-                                                   progress=False)))
+    reflexes = reflex_routes(reflex_worlds, env, tasks[0].tree.experiment.max_steps, args.reflex_seeds, args.workers)
     wall = time.perf_counter() - t0
     by_label: dict[str, list[dict[str, Any]]] = {}
     for row in rows:
@@ -283,9 +323,9 @@ def main(args: argparse.Namespace) -> int:
     if seeds:
         figures = {s: office_figures(by_label[f"seed {s}"], shortest) for s in seeds}
         checks_by_seed = {s: office_checks(f) for s, f in figures.items()}
-        r_steps, r_reached = reflexes[args.world]
+        own = reflexes[args.world]
         print(f"\n{args.world}: {args.runs} runs × {args.trials} trials per seed; shortest path {shortest:.1f} steps; "
-              f"the reflexes alone {r_steps} steps{'' if r_reached else ' (goal not reached)'}")
+              f"the reflexes alone {own.median} steps ({own.spread()} over {len(own.steps)} noise seeds)")
         head = f"  {'target':46s} {'wanted':>16s}" + "".join(f" {'seed ' + str(s):>16s}" for s in seeds)
         print(head)
         for i, (target, wanted, _, _) in enumerate(checks_by_seed[seeds[0]]):
@@ -304,14 +344,21 @@ def main(args: argparse.Namespace) -> int:
         learned = sum(f["learned"] for f in worlds.values())
         print(f"\ngenerated offices gen:{args.first}–gen:{args.first + args.generated - 1}: "
               f"{args.world_runs} runs × {args.trials} trials each (seed {world_seed})")
-        print(f"  {'world':12s} {'reached':>9s} {'shortest':>9s} {'reflexes':>9s} {'trial 1':>8s} {'10–15':>7s}  learned")
+        print(f"  {'world':12s} {'reached':>9s} {'shortest':>9s} {'reflexes':>9s} {'spread':>9s} {'trial 1':>8s} "
+              f"{'10–15':>7s}  learned")
         for w, f in worlds.items():
-            r_steps, r_reached = reflexes[w]
-            print(f"  {w:12s} {f['reached']:>4d}/{f['total']:<4d} {f['shortest']:9.1f} "
-                  f"{str(r_steps) + ('' if r_reached else '*'):>9s} {f['steps_1']:8.1f} "
+            own = reflexes[w]
+            print(f"  {w:12s} {f['reached']:>4d}/{f['total']:<4d} {f['shortest']:9.1f} {own.median:9d} "
+                  f"{own.spread() + (' ~' if own.varies else ''):>9s} {f['steps_1']:8.1f} "
                   f"{f['steps_late']:7.1f}  {'yes' if f['learned'] else 'no'}")
-        if not all(reflexes[w][1] for w in generated):
-            print("  * the reflexes alone did not reach the goal")
+        if not all(all(reflexes[w].reached) for w in generated):
+            print("  * some of the reflexes' own trials did not reach the goal")
+        varying = [w for w in generated if reflexes[w].varies]
+        if varying:
+            lost = sum(worlds[w]["total"] - worlds[w]["reached"] for w in varying)
+            print(f"  ~ the noise alone changes the reflexes' route by ≥ 1.5 × in {len(varying)} of {len(generated)} "
+                  f"worlds; they hold {lost} of the {total - reached} trials not reached and learned "
+                  f"{sum(worlds[w]['learned'] for w in varying)} of {len(varying)}")
         ok_r, ok_l = reached >= 0.95 * total, learned >= 0.70 * len(worlds)
         print(f"  trials reaching the goal   ≥ 95 %   {reached}/{total} ({reached / total:.1%}) {'✓' if ok_r else '✗'}")
         print(f"  worlds that learned        ≥ 70 %   {learned}/{len(worlds)} ({learned / len(worlds):.0%}) "
@@ -326,9 +373,9 @@ def main(args: argparse.Namespace) -> int:
     if plot is not None:
         import pandas as pd
 
-        own = {f"seed {s}": reflexes[args.world][0] for s in seeds}
-        own.update({w: reflexes[w][0] for w in generated})
-        save_plot(pd.DataFrame(rows), shortest_by_label, plot, own)
+        medians = {f"seed {s}": reflexes[args.world].median for s in seeds}
+        medians.update({w: reflexes[w].median for w in generated})
+        save_plot(pd.DataFrame(rows), shortest_by_label, plot, medians)
         print(f"  wrote {plot}")
     return 0
 

@@ -173,11 +173,24 @@ def test_bench_learning_writes_its_rows_and_their_plot(tmp_path, capsys):
 
     csv, png = tmp_path / "t.csv", tmp_path / "p.png"
     assert main(["bench", "learning", "--seeds", "0", "--runs", "1", "--trials", "1", "--generated", "1",
-                 "--world-runs", "1", "--workers", "1", "--csv", str(csv), "--plot", str(png)]) == 0
+                 "--world-runs", "1", "--workers", "1", "--reflex-seeds", "2", "--csv", str(csv),
+                 "--plot", str(png)]) == 0
     out = capsys.readouterr().out
     assert f"wrote {csv}" in out and f"wrote {png}" in out
-    assert "shortest path 41.4 steps; the reflexes alone" in out
+    assert "shortest path 41.4 steps; the reflexes alone" in out and "over 2 noise seeds)" in out
     assert [ln.split()[3] for ln in out.splitlines() if ln.strip().startswith("gen:1000")][0].isdigit()
     assert list(read_trials_csv(csv)["label"]) == ["seed 0", "gen:1000"]
     assert png.read_bytes().startswith(b"\x89PNG")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.png", "t.csv"]
+
+
+def test_the_reflexes_routes_give_a_lower_median_their_range_and_whether_the_noise_changes_them():
+    from teseo_bullet.experiments.bench_learning import ReflexRoutes
+
+    steady = ReflexRoutes((58, 54, 54, 58), (True,) * 4)
+    assert steady.median == 54 and steady.spread() == "54–58" and not steady.varies
+    # 63 against 159: the longest is 2.5 × the shortest; a trial cut at the limit is marked
+    bimodal = ReflexRoutes((63, 123, 159, 300, 105), (True, True, True, False, True))
+    assert bimodal.median == 123 and bimodal.spread() == "63–300*" and bimodal.varies
+    # exactly 1.5 × counts (envs.bench.SPREAD_FACTOR), just under does not
+    assert ReflexRoutes((40, 60), (True, True)).varies and not ReflexRoutes((40, 59), (True, True)).varies
