@@ -160,6 +160,12 @@ def cases_for(worlds: list[str], starts: int, noise_seeds: int = 1, env_set: tup
 SPREAD_FACTOR = 1.5
 
 
+def route_varies(steps: list[int] | tuple[int, ...], factor: float = SPREAD_FACTOR) -> bool:
+    """Whether one world's own-start trials (one per noise seed) differ by ``factor`` or more:
+    the longest at least ``factor`` × the shortest (a trial not reached counts as its steps)."""
+    return len(steps) > 1 and max(steps) >= factor * min(steps)
+
+
 def route_spread(results: list[TrialResult], factor: float = SPREAD_FACTOR) -> list[tuple[str, list[int]]]:
     """Worlds whose own-start trials (one per noise seed) differ in steps by ``factor`` or more
     (the longest over the shortest; a trial not reached counts as its step limit), with the
@@ -171,7 +177,7 @@ def route_spread(results: list[TrialResult], factor: float = SPREAD_FACTOR) -> l
     out = []
     for world, by_noise in own.items():
         steps = [by_noise[k] for k in sorted(by_noise)]
-        if len(steps) > 1 and max(steps) >= factor * min(steps):
+        if route_varies(steps, factor):
             out.append((world, steps))
     return out
 

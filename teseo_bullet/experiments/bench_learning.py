@@ -89,8 +89,8 @@ class ReflexRoutes:
     """The reflexes' own trials from one world's start, one per noise seed (0, 1, …).
 
     ``median`` is the lower median of the steps (a trial not reached counts as its steps, the
-    limit), so it is one of the trials; ``varies``: the longest is at least
-    ``envs.bench.SPREAD_FACTOR`` (1.5) × the shortest, a route the noise alone changes.
+    limit), so it is one of the trials; ``varies``: ``envs.bench.route_varies``, the longest at
+    least 1.5 × the shortest, a route the noise alone changes.
     """
 
     steps: tuple[int, ...]
@@ -102,9 +102,9 @@ class ReflexRoutes:
 
     @property
     def varies(self) -> bool:
-        from teseo_bullet.envs.bench import SPREAD_FACTOR
+        from teseo_bullet.envs.bench import route_varies
 
-        return max(self.steps) >= SPREAD_FACTOR * min(self.steps)
+        return route_varies(self.steps)
 
     def spread(self) -> str:
         """"min–max", with "*" when some trial did not reach the goal."""
